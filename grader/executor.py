@@ -3,7 +3,9 @@
 An ``Executor`` takes ``ExecutionJob`` s and yields ``(key, ExecutionResult)`` as each one
 finishes, in completion order. Every job gets a fresh sandboxed kernel; a kernel never
 serves two submissions. Kernel start-up dominates the cost of a small notebook, so each
-worker starts the *next* kernel while the current notebook runs (``warm=True``).
+kernel is forked from a pre-imported zygote (``forkserver``; ``fork=False`` starts each with
+bwrap instead) and each worker starts the *next* kernels while the current notebooks run
+(``warm=True``).
 
 ``LocalExecutor(jobs=N)`` runs N worker processes (default: the cores this process may
 use). A worker that dies (it should not: student code runs in kernels, not in workers)
@@ -70,15 +72,27 @@ def _error_result(status: str, reason: str, job: ExecutionJob) -> ExecutionResul
     return ExecutionResult(status, reason, answers=answers)
 
 
+def new_sandbox(limits, *, allow_unsandboxed: bool = False, fork: bool = True) -> KernelSandbox:
+    """A fresh sandbox for one job: forked from this process's zygote (``forkserver``) when
+    ``fork`` and the sandbox is available, else started by bwrap (or unsandboxed, if allowed)."""
+    from .sandbox import sandbox_unavailable_reason
+
+    if fork and sandbox_unavailable_reason() is None:
+        from .forkserver import ForkedKernelSandbox
+
+        return ForkedKernelSandbox(limits)
+    return KernelSandbox(limits, allow_unsandboxed=allow_unsandboxed)
+
+
 class _WarmKernels:
     """Spare kernels started (and handshaken) in the background, each for one future job."""
 
-    def __init__(self, allow_unsandboxed: bool, spares: int):
-        self.allow_unsandboxed, self.spares = allow_unsandboxed, spares
+    def __init__(self, allow_unsandboxed: bool, spares: int, fork: bool = True):
+        self.allow_unsandboxed, self.spares, self.fork = allow_unsandboxed, spares, fork
         self.pool = []  # (limits key, sandbox, ready task)
 
     def _launch(self, limits):
-        sandbox = KernelSandbox(limits, allow_unsandboxed=self.allow_unsandboxed)
+        sandbox = new_sandbox(limits, allow_unsandboxed=self.allow_unsandboxed, fork=self.fork)
         task = asyncio.ensure_future(sandbox.ready())
         task.add_done_callback(lambda done: done.cancelled() or done.exception())
         return (_limits_key(limits), sandbox, task)
@@ -128,11 +142,11 @@ async def _run_one(job: ExecutionJob, kernels: _WarmKernels, upcoming: int = 0) 
         return _error_result("grader-error", f"{type(error).__name__}: {error}"[:500], job)
 
 
-def run_job(job: ExecutionJob, allow_unsandboxed: bool = False) -> dict:
+def run_job(job: ExecutionJob, allow_unsandboxed: bool = False, fork: bool = True) -> dict:
     """Run one job in a fresh kernel and return its result as a JSON dict (the unit of work)."""
 
     async def main():
-        kernels = _WarmKernels(allow_unsandboxed, spares=0)
+        kernels = _WarmKernels(allow_unsandboxed, spares=0, fork=fork)
         return (await _run_one(job, kernels)).to_dict()
 
     return asyncio.run(main())
@@ -158,8 +172,8 @@ class Executor(ABC):
 class SerialExecutor(Executor):
     """Jobs one after another in this process (``robocourse check``, tests), warm kernels on."""
 
-    def __init__(self, *, allow_unsandboxed: bool = False, warm: bool = True):
-        self.allow_unsandboxed, self.warm = allow_unsandboxed, warm
+    def __init__(self, *, allow_unsandboxed: bool = False, warm: bool = True, fork: bool = True):
+        self.allow_unsandboxed, self.warm, self.fork = allow_unsandboxed, warm, fork
 
     def run(self, jobs):
         jobs = list(jobs)
@@ -167,7 +181,8 @@ class SerialExecutor(Executor):
         kernels = None
         try:
             async def make():
-                return _WarmKernels(self.allow_unsandboxed, spares=1 if self.warm else 0)
+                return _WarmKernels(self.allow_unsandboxed, spares=1 if self.warm else 0,
+                                    fork=self.fork)
 
             kernels = loop.run_until_complete(make())
             for index, job in enumerate(jobs):
@@ -197,7 +212,8 @@ def _die_with_parent() -> None:
         os._exit(1)
 
 
-def _worker_main(worker_id: int, inbox, outbox, allow_unsandboxed: bool, spares: int) -> None:
+def _worker_main(worker_id: int, inbox, outbox, allow_unsandboxed: bool, spares: int,
+                 fork: bool = True) -> None:
     """A pool worker: run the jobs of its inbox concurrently (the main process sends at most
     ``per_worker`` at a time) and put ``(worker_id, key, result dict)`` on the outbox."""
     _die_with_parent()
@@ -215,7 +231,7 @@ def _worker_main(worker_id: int, inbox, outbox, allow_unsandboxed: bool, spares:
 
     async def main():
         loop = asyncio.get_running_loop()
-        kernels = _WarmKernels(allow_unsandboxed, spares)
+        kernels = _WarmKernels(allow_unsandboxed, spares, fork)
         running = set()
 
         async def handle(job, upcoming):
@@ -239,6 +255,9 @@ def _worker_main(worker_id: int, inbox, outbox, allow_unsandboxed: bool, spares:
                 await asyncio.gather(*running, return_exceptions=True)
         finally:
             await kernels.discard()
+            forkserver = sys.modules.get(f"{__package__}.forkserver")
+            if forkserver is not None:
+                forkserver.close_zygotes()
 
     asyncio.run(main())
 
@@ -254,7 +273,8 @@ class LocalExecutor(Executor):
     """
 
     def __init__(self, jobs: int | None = None, *, allow_unsandboxed: bool = False,
-                 warm: bool = True, per_worker: int = 2, overrun_s: float = 60.0):
+                 warm: bool = True, per_worker: int = 2, overrun_s: float = 60.0,
+                 fork: bool = True):
         self.jobs = default_jobs() if jobs is None else int(jobs)
         if self.jobs < 1:
             raise ValueError(f"jobs={jobs} must be at least 1")
@@ -264,7 +284,7 @@ class LocalExecutor(Executor):
             from .sandbox import require_sandbox
 
             require_sandbox()  # fail here, loudly, not once per job in the workers
-        self.allow_unsandboxed, self.overrun_s = allow_unsandboxed, overrun_s
+        self.allow_unsandboxed, self.overrun_s, self.fork = allow_unsandboxed, overrun_s, fork
         self.per_worker, self.spares = per_worker, per_worker if warm else 0
         self._context = multiprocessing.get_context("spawn")
         self._outbox = self._context.Queue()
@@ -276,7 +296,7 @@ class LocalExecutor(Executor):
         inbox = self._context.Queue()
         process = self._context.Process(
             target=_worker_main, name=f"robocourse-grader-{worker_id}", daemon=True,
-            args=(worker_id, inbox, self._outbox, self.allow_unsandboxed, self.spares))
+            args=(worker_id, inbox, self._outbox, self.allow_unsandboxed, self.spares, self.fork))
         process.start()
         self._workers[worker_id] = (process, inbox)
         return worker_id
@@ -363,12 +383,14 @@ class LocalExecutor(Executor):
             self._retire(worker_id, kill=False)
 
 
-def make_executor(jobs: int | None = None, *, allow_unsandboxed: bool = False) -> Executor:
-    """The executor for ``--jobs N``: serial in-process for 1, else a local process pool."""
+def make_executor(jobs: int | None = None, *, allow_unsandboxed: bool = False,
+                  fork: bool = True) -> Executor:
+    """The executor for ``--jobs N``: serial in-process for 1, else a local process pool.
+    ``fork=False`` starts every kernel with bwrap instead of forking it from the zygote."""
     if jobs == 1:
         if not allow_unsandboxed:
             from .sandbox import require_sandbox
 
             require_sandbox()
-        return SerialExecutor(allow_unsandboxed=allow_unsandboxed)
-    return LocalExecutor(jobs, allow_unsandboxed=allow_unsandboxed)
+        return SerialExecutor(allow_unsandboxed=allow_unsandboxed, fork=fork)
+    return LocalExecutor(jobs, allow_unsandboxed=allow_unsandboxed, fork=fork)

@@ -151,7 +151,7 @@ class Gradebook:
         self._db.row_factory = sqlite3.Row
         try:
             self._db.execute(f"PRAGMA busy_timeout = {int(busy_timeout * 1000)}")
-            self._db.execute("PRAGMA journal_mode = WAL")
+            self._switch_to_wal(busy_timeout)
             self._db.execute("PRAGMA synchronous = NORMAL")
             self._db.execute("PRAGMA foreign_keys = ON")
             with self._write():
@@ -170,6 +170,19 @@ class Gradebook:
             raise GradebookError(f"{self.path}: not a usable gradebook ({exc})") from None
 
     # -- plumbing ---------------------------------------------------------------------
+    def _switch_to_wal(self, busy_timeout: float) -> None:
+        """Turn WAL on. Two processes creating one gradebook at once can get "database is
+        locked" from this pragma without SQLite's busy handler being consulted: retry it."""
+        deadline = time.monotonic() + busy_timeout
+        while True:
+            try:
+                self._db.execute("PRAGMA journal_mode = WAL")
+                return
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.02)
+
     def close(self) -> None:
         self._db.close()
 

@@ -1,0 +1,311 @@
+"""Kernels forked from a pre-imported zygote: the fast way to start one fresh kernel per submission.
+
+Starting a kernel costs a Python start-up and the imports of ipykernel, IPython and numpy:
+about half a CPU-second, most of the cost of grading a small notebook. A ``Zygote`` pays
+it once per grader process: it runs ``zygote.py`` in an outer bubblewrap sandbox (its own
+pid, network, IPC and UTS namespaces, the read-only system view of ``sandbox.py``, root
+inside with only the capabilities to build the next layer). For every submission it forks
+a child that isolates itself before anything else runs (its own pid, mount, network, IPC
+and UTS namespaces, fresh tmpfs mounts, limits, a fresh uid, no capabilities, see
+``zygote.py``) and then starts the kernel. A kernel still serves exactly one submission.
+
+``ForkedKernelSandbox`` is a ``KernelSandbox`` whose kernel comes from the zygote: the
+same interface (``ready``, ``kill_now``, ``close``, ``log_tail``), so ``execute.py`` and
+the executors use either. The grader holds a pidfd of each kernel (passed by the zygote
+over SCM_RIGHTS), so it signals and watches exactly that process, never a reused pid;
+the kernel is pid 1 of its namespace, so killing it takes everything it started along.
+If the zygote dies (or the grader process does: bwrap --die-with-parent), its pid
+namespace goes and every kernel in it with it.
+
+>>> DEFAULT_PRELOAD
+('numpy',)
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import secrets
+import select
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+from pathlib import Path
+
+from .sandbox import (MiB, SOCKET_DIR, KernelSandbox, KernelStartError, _kernel_environment,
+                      _python_roots, _system_binds, SANDBOX_HOME, require_sandbox)
+
+# Imported once in the zygote, so every kernel has them at no cost. sympy and matplotlib
+# are left out: they cost the zygote's start-up more than a typical submission saves.
+DEFAULT_PRELOAD = ("numpy",)
+ZYGOTE_SOURCE = Path(__file__).with_name("zygote.py")
+_PORTS = {"shell_port": 1, "iopub_port": 2, "stdin_port": 3, "control_port": 4, "hb_port": 5}
+_ZYGOTE_CAPS = ("CAP_SYS_ADMIN", "CAP_SETUID", "CAP_SETGID", "CAP_SETPCAP", "CAP_NET_ADMIN")
+
+
+class ZygoteError(KernelStartError):
+    """The zygote did not start, died, or refused a request."""
+
+
+def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True) -> list[str]:
+    """bwrap argv for the zygote: the kernels' read-only view, root with five capabilities."""
+    args = ["bwrap", "--unshare-pid", "--unshare-ipc", "--unshare-net", "--unshare-uts",
+            "--unshare-cgroup-try", "--new-session", "--cap-drop", "ALL"]
+    if die_with_parent:
+        args.append("--die-with-parent")
+    for capability in _ZYGOTE_CAPS:
+        args += ["--cap-add", capability]
+    args += ["--hostname", "sandbox"] + _system_binds()
+    args += ["--dev", "/dev", "--proc", "/proc"]
+    # Mount points for each kernel's own tmpfs; the zygote's are never written by a kernel.
+    for mount in ("/tmp", "/dev/shm", SANDBOX_HOME):
+        args += ["--perms", "1777", "--size", str(MiB), "--tmpfs", mount]
+    args += ["--perms", "0755", "--dir", str(Path(SOCKET_DIR).parent),
+             "--perms", "0755", "--dir", SOCKET_DIR, "--perms", "0755", "--dir", "/run/connection"]
+    made = {"/tmp", "/dev", "/home", "/run", "/usr"}
+    roots = _python_roots(python)
+    for root in roots:
+        parts = Path(root).parts[1:-1]
+        for index in range(len(parts)):
+            ancestor = "/" + "/".join(parts[: index + 1])
+            if ancestor not in made:
+                args += ["--perms", "0755", "--dir", ancestor]
+                made.add(ancestor)
+        args += ["--ro-bind", root, root]
+    args += ["--chdir", "/", "--clearenv"]
+    for name, value in _kernel_environment(uid=0).items():
+        args += ["--setenv", name, value]
+    source = ZYGOTE_SOURCE.read_text()
+    return args + ["--", python, "-c", source, str(fd), ",".join(preload)]
+
+
+def _pid_of(pidfd: int) -> int:
+    """The pid (in this process's namespace) of the process a pidfd refers to; -1 once it is gone."""
+    with open(f"/proc/self/fdinfo/{pidfd}") as handle:
+        for line in handle:
+            if line.startswith("Pid:"):
+                return int(line.split()[1])
+    raise ZygoteError("the kernel's pidfd names no process")
+
+
+class Zygote:
+    """One zygote process and its request channel; thread-safe, requests are serialised."""
+
+    def __init__(self, python: str | None = None, preload=DEFAULT_PRELOAD,
+                 startup_timeout_s: float = 60.0):
+        require_sandbox()
+        self.python = python or sys.executable
+        self.preload = tuple(preload)
+        self._lock = threading.Lock()
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+        self._log = tempfile.TemporaryFile()
+        # The zygote exits when its channel closes, that is when this process ends, however it
+        # ends. bwrap's --die-with-parent adds a second watch, but it follows the thread that
+        # started bwrap, so only the main thread (long-lived by definition) asks for it.
+        on_main_thread = threading.current_thread() is threading.main_thread()
+        try:
+            self.process = subprocess.Popen(
+                _zygote_command(self.python, theirs.fileno(), self.preload, on_main_thread),
+                pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL, stdout=self._log,
+                stderr=subprocess.STDOUT)
+        finally:
+            theirs.close()
+        self._channel = ours
+        self._startup_timeout_s = startup_timeout_s
+        self.preloaded = None
+
+    def _request(self, message: dict, fds=(), timeout: float = 30.0):
+        with self._lock:
+            if self.process.poll() is not None:
+                raise ZygoteError(f"the kernel zygote has exited (code {self.process.returncode})"
+                                  f"{self._log_hint()}")
+            try:
+                socket.send_fds(self._channel, [json.dumps(message).encode()], list(fds))
+                ready, _, _ = select.select([self._channel], [], [], timeout)
+                if not ready:
+                    raise ZygoteError(f"the kernel zygote did not answer within {timeout} s")
+                data, received, _, _ = socket.recv_fds(self._channel, 1 << 16, 2)
+            except OSError as error:
+                raise ZygoteError(f"the kernel zygote is unreachable: {error}"
+                                  f"{self._log_hint()}") from None
+        if not data:
+            for fd in received:
+                os.close(fd)
+            raise ZygoteError(f"the kernel zygote closed its channel{self._log_hint()}")
+        reply = json.loads(data)
+        if not reply.get("ok"):
+            for fd in received:
+                os.close(fd)
+            raise ZygoteError(f"the kernel zygote refused: {reply.get('error')}")
+        return reply, received
+
+    def _log_hint(self) -> str:
+        try:
+            self._log.seek(0)
+            tail = self._log.read()[-600:].decode("utf-8", "replace").strip()
+        except (OSError, ValueError):
+            return ""
+        return f": {tail}" if tail else ""
+
+    def wait_ready(self) -> None:
+        """Block until the zygote has imported everything (the first request waits anyway)."""
+        if self.preloaded is None:
+            reply, _ = self._request({"op": "ping"}, timeout=self._startup_timeout_s)
+            self.preloaded = reply.get("preloaded", [])
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def spawn(self, *, uid: int, limits, connection: dict, log_fd: int) -> int:
+        """Fork a kernel for one submission; returns a pidfd of it (the caller closes it)."""
+        self.wait_ready()
+        request = {"op": "spawn", "uid": uid, "connection": connection,
+                   "env": _kernel_environment(uid),
+                   "limits": dict(limits.to_dict(), cpu_seconds=limits.effective_cpu_seconds)}
+        _, fds = self._request(request, [log_fd])
+        if len(fds) != 1:
+            for fd in fds:
+                os.close(fd)
+            raise ZygoteError("the kernel zygote sent no process handle")
+        return fds[0]
+
+    def close(self) -> None:
+        """Stop the zygote; its pid namespace, and every kernel still in it, goes with it."""
+        if self.process.poll() is None:
+            self.process.kill()
+        try:
+            self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pass
+        self._channel.close()
+        self._log.close()
+
+
+_zygotes: dict[tuple, Zygote] = {}
+_zygotes_lock = threading.Lock()
+
+
+def shared_zygote(python: str | None = None, preload=DEFAULT_PRELOAD) -> Zygote:
+    """This process's zygote for ``python`` (started on first use, restarted if it died)."""
+    key = (python or sys.executable, tuple(preload))
+    with _zygotes_lock:
+        zygote = _zygotes.get(key)
+        if zygote is None or not zygote.alive():
+            if zygote is not None:
+                zygote.close()
+            zygote = _zygotes[key] = Zygote(key[0], key[1])
+        return zygote
+
+
+def close_zygotes() -> None:
+    """Stop every zygote of this process (pool workers call this on the way out)."""
+    with _zygotes_lock:
+        zygotes = list(_zygotes.values())
+        _zygotes.clear()
+    for zygote in zygotes:
+        zygote.close()
+
+
+def _make_client_class():
+    from jupyter_client.asynchronous import AsyncKernelClient
+
+    class PidfdKernelClient(AsyncKernelClient):
+        """A kernel client that knows its kernel is alive from the kernel's pidfd."""
+
+        def __init__(self, sandbox, **kwargs):
+            super().__init__(**kwargs)
+            self._sandbox = sandbox
+
+        async def is_alive(self) -> bool:
+            return self._sandbox.is_alive()
+
+        _async_is_alive = is_alive
+
+    return PidfdKernelClient
+
+
+class _Manager:
+    """The small part of a KernelManager that nbclient and ``KernelSandbox`` use."""
+
+    def __init__(self, sandbox: "ForkedKernelSandbox", client):
+        self._sandbox, self._client = sandbox, client
+        self.has_kernel = True
+
+    def client(self):
+        return self._client
+
+    async def is_alive(self) -> bool:
+        return self._sandbox.is_alive()
+
+    async def interrupt_kernel(self) -> None:
+        self._sandbox.kill_now()
+
+    async def shutdown_kernel(self, now: bool = False, restart: bool = False) -> None:
+        self._sandbox.kill_now()
+
+    async def cleanup_resources(self, restart: bool = False) -> None:
+        return None
+
+
+class ForkedKernelSandbox(KernelSandbox):
+    """A ``KernelSandbox`` whose kernel is forked by the zygote instead of started by bwrap."""
+
+    def __init__(self, limits=None, *, python: str | None = None, zygote: Zygote | None = None):
+        super().__init__(limits, allow_unsandboxed=False, python=python)
+        self._zygote = zygote
+        self._pidfd = None
+        self.pid = None
+
+    def command(self) -> list[str]:
+        raise NotImplementedError("a forked kernel has no command line; see zygote.py")
+
+    async def start(self):
+        if self._started:
+            raise RuntimeError("a KernelSandbox starts one kernel only; make a new one")
+        self._started = True
+        import zmq
+        import zmq.asyncio
+
+        zygote = self._zygote or shared_zygote(self.python)
+        self._base = tempfile.mkdtemp(prefix="robocourse-kernel-")
+        self._log_file = open(os.path.join(self._base, "kernel.log"), "wb")
+        connection = dict(_PORTS, key=secrets.token_hex(32), signature_scheme="hmac-sha256",
+                          kernel_name="robocourse")
+        if zygote.preloaded is None:  # the zygote's first imports: off the event loop
+            await asyncio.get_running_loop().run_in_executor(None, zygote.wait_ready)
+        self._pidfd = zygote.spawn(uid=self.uid, limits=self.limits, connection=connection,
+                                   log_fd=self._log_file.fileno())
+        self.pid = _pid_of(self._pidfd)
+        self._context = zmq.asyncio.Context()
+        self._context.setsockopt(zmq.MAXMSGSIZE, int(self.limits.output_bytes
+                                                     + 4 * self.limits.answer_bytes + 16 * MiB))
+        client = _make_client_class()(self, context=self._context)
+        client.load_connection_info(dict(connection, transport="ipc",
+                                          ip=f"/proc/{self.pid}/root{SOCKET_DIR}/ipc"))
+        self.kernel_manager = _Manager(self, client)
+        return self.kernel_manager
+
+    def is_alive(self) -> bool:
+        if self._pidfd is None:
+            return False
+        readable, _, _ = select.select([self._pidfd], [], [], 0)
+        return not readable  # a pidfd becomes readable when its process exits
+
+    def kill_now(self) -> None:
+        if self._pidfd is not None and self.is_alive():
+            try:
+                signal.pidfd_send_signal(self._pidfd, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+    async def close(self) -> None:
+        await super().close()
+        if self._pidfd is not None:
+            # pid 1 of its namespace is dead; wait (briefly) until the kernel has released it all.
+            select.select([self._pidfd], [], [], 5)
+            os.close(self._pidfd)
+            self._pidfd = None
