@@ -1,9 +1,11 @@
 """Throughput of the grader's sandboxed execution layer against plain serial nbclient.
 
 Builds N small chapter-2-like submissions (numpy rotation-matrix answers), runs them through
-``robocourse.grader.executor`` with ``--jobs`` workers, then runs the same notebooks one
-after another with plain nbclient (no sandbox, no extraction) in the same process, and
-prints one JSON line: seconds per submission for both and their ratio.
+``robocourse.grader.executor`` with ``--jobs`` workers (kernels forked from the zygote; then
+again with every kernel started by bwrap, ``fork=False``, unless ``--no-exec``), then runs
+the same notebooks one after another with plain nbclient (no sandbox, no extraction) in the
+same process, and prints one JSON line: seconds per submission for each, the ratios
+(``speedup`` is the target's: 7x), and whether both grader runs read the same answers.
 
     python benchmarks/grade_throughput.py --n 100 --jobs 2
 """
@@ -45,16 +47,18 @@ REQUESTS = [{"name": "R", "encoding": {"type": "numeric"}},
             {"name": "p", "encoding": {"type": "numeric"}}]
 
 
-def run_layer(paths, jobs: int) -> tuple[float, dict]:
+def run_layer(paths, jobs: int, fork: bool) -> tuple[float, dict, dict]:
+    """Seconds for the whole batch, the count of each status, and each submission's answers."""
     from robocourse.grader.executor import ExecutionJob, make_executor
 
     started = time.perf_counter()
-    statuses = {}
-    with make_executor(jobs) as executor:
+    statuses, answers = {}, {}
+    with make_executor(jobs, fork=fork) as executor:
         batch = [ExecutionJob(str(path), str(path), REQUESTS) for path in paths]
-        for _, result in executor.run(batch):
+        for key, result in executor.run(batch):
             statuses[result.status] = statuses.get(result.status, 0) + 1
-    return time.perf_counter() - started, statuses
+            answers[key] = (result.status, result.answers)
+    return time.perf_counter() - started, statuses, answers
 
 
 def run_baseline(paths) -> float:
@@ -73,6 +77,8 @@ def main(argv=None) -> None:
     parser.add_argument("--jobs", type=int, default=None, help="workers (default: cores)")
     parser.add_argument("--baseline-n", type=int, default=None,
                         help="run the baseline on only this many (it is slow); default all")
+    parser.add_argument("--no-exec", action="store_true",
+                        help="skip the bwrap-started (fork=False) run of the grader")
     args = parser.parse_args(argv)
     from robocourse.grader.executor import default_jobs
 
@@ -83,15 +89,24 @@ def main(argv=None) -> None:
             path = Path(folder) / f"submission-{index:04d}.ipynb"
             nbformat.write(chapter_two_notebook(index), path)
             paths.append(path)
-        layer_seconds, statuses = run_layer(paths, jobs)
+        layer_seconds, statuses, forked = run_layer(paths, jobs, fork=True)
+        exec_seconds = None
+        if not args.no_exec:
+            exec_seconds, _, started = run_layer(paths, jobs, fork=False)
         baseline_paths = paths[: args.baseline_n] if args.baseline_n else paths
         baseline_seconds = run_baseline(baseline_paths)
     layer = layer_seconds / len(paths)
     baseline = baseline_seconds / len(baseline_paths)
-    print(json.dumps({"n": len(paths), "jobs": jobs, "statuses": statuses,
-                      "sandboxed_s_per_submission": round(layer, 4),
-                      "baseline_s_per_submission": round(baseline, 4),
-                      "speedup": round(baseline / layer, 2)}))
+    figures = {"n": len(paths), "jobs": jobs, "statuses": statuses,
+               "sandboxed_s_per_submission": round(layer, 4),
+               "baseline_s_per_submission": round(baseline, 4),
+               "speedup": round(baseline / layer, 2)}
+    if exec_seconds is not None:
+        figures["exec_s_per_submission"] = round(exec_seconds / len(paths), 4)
+        figures["exec_speedup"] = round(baseline_seconds / len(baseline_paths)
+                                        / (exec_seconds / len(paths)), 2)
+        figures["answers_identical_to_exec"] = forked == started
+    print(json.dumps(figures))
 
 
 if __name__ == "__main__":

@@ -51,7 +51,8 @@ def _clock(seconds: float) -> str:
     return f"{seconds // 60}:{seconds % 60:02d}"
 
 
-def _run_grade(paths, *, manifest_path, course, db, jobs, timeout, as_json, executor="local", scheduler=None):
+def _run_grade(paths, *, manifest_path, course, db, jobs, timeout, as_json, executor="local", scheduler=None,
+               fork=True):
     """Grade, stream JSON or a progress bar, return the results and the gradebook path."""
     from robocourse.grader.gradebook import GradebookError
     from robocourse.grader.pipeline import (PipelineError, discover_notebooks, grade_submissions,
@@ -74,7 +75,7 @@ def _run_grade(paths, *, manifest_path, course, db, jobs, timeout, as_json, exec
         if executor == "dask":
             from robocourse.grader.executor_dask import make_dask_executor
 
-            pool = make_dask_executor(scheduler)  # it checks that every worker can sandbox
+            pool = make_dask_executor(scheduler, fork=fork)  # it checks that every worker can sandbox
         elif executor == "local":
             if scheduler is not None:
                 raise PipelineError("--scheduler is for --executor dask")
@@ -86,7 +87,7 @@ def _run_grade(paths, *, manifest_path, course, db, jobs, timeout, as_json, exec
         results = []
         progress = _Progress(len(found))
         stream = grade_submissions(paths, manifest=manifest, db=db, jobs=jobs, limits=limits, found=found,
-                                   executor=pool)
+                                   executor=pool, fork=fork)
         if as_json:
             sys.stdout.write('{"results": [')
         first = True
@@ -151,6 +152,8 @@ def grade(
     executor: str = typer.Option("local", "--executor", help="local (a process pool here) or dask (a cluster)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="With --executor dask: the scheduler "
                                             "address, e.g. tcp://host:8786."),
+    fork: bool = typer.Option(True, "--fork/--no-fork", help="Fork each kernel from a pre-imported "
+                              "zygote (fast), or start each with bubblewrap (slower, same grades)."),
 ) -> None:
     """Grade submitted notebooks in sandboxed kernels into the gradebook; re-running resumes.
 
@@ -159,7 +162,8 @@ def grade(
     or a folder named by the student id (submitted/s001/hw1/any.ipynb).
     """
     results, db = _run_grade(paths, manifest_path=assignment, course=course, db=db, jobs=jobs,
-                             timeout=timeout, as_json=as_json, executor=executor, scheduler=scheduler)
+                             timeout=timeout, as_json=as_json, executor=executor, scheduler=scheduler,
+                             fork=fork)
     if not as_json:
         from robocourse.grader.pipeline import summary_table
 

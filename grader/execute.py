@@ -318,8 +318,6 @@ def _all_errors(requests, code, reason):
 
 
 async def _run(node, requests, limits, sandbox, result, log) -> None:
-    from nbclient.exceptions import CellTimeoutError, DeadKernelError
-
     try:
         manager, client_connection = await sandbox.ready()
     except Exception as error:  # noqa: BLE001 - any start-up failure is a sandbox error
@@ -345,6 +343,54 @@ async def _run(node, requests, limits, sandbox, result, log) -> None:
                                  "error": _cell_error(cell)})
             _log_cell(log, index, cell, seconds)
             cell.outputs = []  # logged; drop them so memory stays bounded
+
+    watch = asyncio.ensure_future(_watch_oversized_output(client, sandbox, client_connection))
+    try:
+        await _run_watched(node, requests, limits, client, sandbox, result, log, run_cells, current)
+    finally:
+        watch.cancel()
+        try:
+            await watch
+        except (asyncio.CancelledError, Exception):  # noqa: BLE001 - the watch is best effort
+            pass
+
+
+async def _watch_oversized_output(client, sandbox, connection) -> None:
+    """Stop a kernel whose one output message was too large for the grader to receive.
+
+    zmq drops a message above MAXMSGSIZE and disconnects the kernel's iopub socket, so the
+    output budget never sees it (ipykernel gathers 0.2 s of prints into one message: a
+    print loop makes messages of tens of MB). A disconnect while the kernel still lives
+    means exactly that: an output limit.
+    """
+    import zmq
+    from zmq.utils.monitor import parse_monitor_message
+
+    socket = connection.iopub_channel.socket
+    monitor = socket.get_monitor_socket(zmq.EVENT_DISCONNECTED)
+    try:
+        while True:
+            event = parse_monitor_message(await monitor.recv_multipart())
+            if event["event"] != zmq.EVENT_DISCONNECTED:
+                continue
+            for _ in range(10):  # a dying kernel closes its sockets before it is reaped
+                await asyncio.sleep(0.1)
+                if not sandbox.is_alive():
+                    return
+            if not client.limit_hit:
+                client.limit_hit = "output"
+                sandbox.kill_now()
+                return
+    finally:
+        try:
+            socket.disable_monitor()
+        except zmq.ZMQError:
+            pass
+        monitor.close(linger=0)
+
+
+async def _run_watched(node, requests, limits, client, sandbox, result, log, run_cells, current):
+    from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
     try:
         await asyncio.wait_for(run_cells(), limits.notebook_timeout_s)

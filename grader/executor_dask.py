@@ -2,7 +2,8 @@
 
 ``DaskExecutor(scheduler_address)`` (or ``DaskExecutor(client=client)``) sends each
 ``ExecutionJob`` to a Dask worker, which runs ``executor.run_job`` -- the same sandboxed
-execution as the local pool, one fresh bubblewrap kernel per submission -- and sends back
+execution as the local pool, one fresh sandboxed kernel per submission (forked from the
+worker process's zygote unless ``fork=False``) -- and sends back
 the result as a JSON dict.  ``run`` yields ``(key, ExecutionResult)`` in completion order;
 the coordinating process (the pipeline) alone compares answers and writes the gradebook.
 
@@ -21,8 +22,8 @@ already running on a worker cannot be stopped from here; its kernel's own limits
 key is yielded exactly once.  At most ``max_in_flight`` jobs are submitted at a time, so a
 batch of 100,000 notebooks never sits in the scheduler's memory at once.
 
-Warm kernels are not used on workers (each job starts its own kernel); a worker plugin
-keeping a spare ``KernelSandbox`` per worker thread would add them.
+Warm spare kernels are not kept on workers (each job forks its own kernel when it starts;
+the zygote is shared by the worker's threads and started by the first job).
 
 A path is read on the coordinator, JSON text or a notebook dict is sent as it is:
 
@@ -47,13 +48,13 @@ class DaskExecutorError(ValueError):
     """The Dask executor cannot be used as asked: no distributed installed, bad options, no workers."""
 
 
-def _run_on_worker(job: ExecutionJob, allow_unsandboxed: bool) -> dict:
+def _run_on_worker(job: ExecutionJob, allow_unsandboxed: bool, fork: bool = True) -> dict:
     """The unit of work on a Dask worker: one job in a fresh sandboxed kernel, a JSON dict back.
 
     Idempotent: it keeps nothing between calls and writes only inside its kernel's private
     directory (removed afterwards), so the scheduler may run it again after a worker died.
     """
-    return run_job(job, allow_unsandboxed=allow_unsandboxed)
+    return run_job(job, allow_unsandboxed=allow_unsandboxed, fork=fork)
 
 
 def _worker_sandbox_reason() -> str | None:
@@ -98,7 +99,8 @@ class DaskExecutor(Executor):
 
     def __init__(self, scheduler_address: str | None = None, *, client=None,
                  allow_unsandboxed: bool = False, max_in_flight: int | None = None,
-                 retries: int = 1, overrun_s: float = 60.0, connect_timeout_s: float = 30.0):
+                 retries: int = 1, overrun_s: float = 60.0, connect_timeout_s: float = 30.0,
+                 fork: bool = True):
         try:
             import distributed
         except ImportError:
@@ -121,6 +123,7 @@ class DaskExecutor(Executor):
                                         f"{error}") from None
         self.client = client
         self.allow_unsandboxed, self.retries, self.overrun_s = allow_unsandboxed, retries, overrun_s
+        self.fork = fork
         self._max_in_flight = max_in_flight
         self._checked = False
         self._connect_timeout_s = connect_timeout_s
@@ -199,7 +202,7 @@ class DaskExecutor(Executor):
                         continue
                     counter += 1
                     future = self.client.submit(_run_on_worker, portable, self.allow_unsandboxed,
-                                                key=f"robocourse-job-{batch}-{counter}", pure=False,
+                                                self.fork, key=f"robocourse-job-{batch}-{counter}", pure=False,
                                                 retries=self.retries)
                     running[future] = (job, time.monotonic())
                 if not running:

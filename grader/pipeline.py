@@ -529,7 +529,7 @@ def grade_submissions(paths: Iterable[str | os.PathLike], *, manifest: Manifest 
                       db: str | os.PathLike | None = None, jobs: int | None = None,
                       limits: Mapping | None = None, executor=None, allow_unsandboxed: bool = False,
                       window_notebooks: int | None = None, window_bytes: int = 64 * 1024 * 1024,
-                      found: list | None = None) -> Iterator[SubmissionResult]:
+                      found: list | None = None, fork: bool = True) -> Iterator[SubmissionResult]:
     """Grade every notebook under `paths`; yields each SubmissionResult as it is recorded.
 
     `db` is the gradebook file (None: nothing recorded and nothing resumed); `jobs` the
@@ -537,6 +537,8 @@ def grade_submissions(paths: Iterable[str | os.PathLike], *, manifest: Manifest 
     ``sandbox.Limits``; `executor` an ``executor.Executor`` to use instead of
     ``make_executor(jobs)`` (it is not closed here).  `found` is the output of
     ``discover_notebooks`` when the caller already has it (for a progress bar's total).
+    `fork=False` starts every kernel with bwrap instead of forking it from a zygote (the
+    grades are the same; it is slower).
     """
     from .executor import ExecutionJob, default_jobs, make_executor
     from .gradebook import Gradebook
@@ -566,7 +568,8 @@ def grade_submissions(paths: Iterable[str | os.PathLike], *, manifest: Manifest 
             if runnable:
                 if executor is None:
                     own_executor = executor = make_executor(min(workers, max(1, len(found))),
-                                                            allow_unsandboxed=allow_unsandboxed)
+                                                            allow_unsandboxed=allow_unsandboxed,
+                                                            fork=fork)
                 job_list = [ExecutionJob(item.key, item.notebook,
                                          [{"name": name, "encoding": dict(spec.encoding)}
                                           for name, spec in item.specs.items()], dict(limits or {}) or None)

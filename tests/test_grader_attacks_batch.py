@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import secrets
 import time
 from pathlib import Path
@@ -119,8 +120,23 @@ EXPECTED = {
 }
 
 
-@pytest.fixture(scope="module")
-def batch(tmp_path_factory):
+BATCH_SECRET = secrets.token_hex(32)
+_BATCHES = {}  # fork -> the graded batch, run once per process for both kernel starts
+
+
+def _batch(tmp_path_factory, fork: bool):
+    if fork not in _BATCHES:
+        _BATCHES[fork] = _run_batch(tmp_path_factory, fork)
+    return _BATCHES[fork]
+
+
+@pytest.fixture(scope="module", params=[True, False], ids=["fork", "exec"])
+def batch(request, tmp_path_factory):
+    """The batch graded with kernels forked from the zygote, and with kernels started by bwrap."""
+    return _batch(tmp_path_factory, request.param)
+
+
+def _run_batch(tmp_path_factory, fork: bool):
     from robocourse.exercises.assignment import assign, init_course
     from robocourse.exercises.notebook import answer_cells, fill_notebook, notebook_bytes, read_notebook
     from robocourse.grader.pipeline import grade_submissions, load_manifest
@@ -128,6 +144,9 @@ def batch(tmp_path_factory):
     root = tmp_path_factory.mktemp("attack-batch")
     course = root / "course"
     init_course(course)
+    # One secret for both runs (fork and exec), so that both grade the same variants.
+    toml = course / "course.toml"
+    toml.write_text(re.sub(r'secret = "[^"]*"', f'secret = "{BATCH_SECRET}"', toml.read_text()))
     students = HONEST_STUDENTS + list(EXPECTED)
     (course / "roster.csv").write_text("id,name,email\n" + "".join(f"{s},{s.title()},{s}@example.org\n"
                                                                    for s in students))
@@ -196,7 +215,7 @@ def batch(tmp_path_factory):
     started = time.monotonic()
     try:
         results = list(grade_submissions([submissions], manifest=manifest, db=gradebook, jobs=2,
-                                         limits=ATTACK_LIMITS))
+                                         limits=ATTACK_LIMITS, fork=fork))
     finally:
         del os.environ["ROBOCOURSE_COURSE_SECRET"]
     return {"results": {Path(r.path).stem: r for r in results}, "count": len(results), "secret": secret,
@@ -278,3 +297,16 @@ def test_the_grader_survives_and_the_batch_is_bounded(batch):
     os.kill(os.getpid(), 0)  # still alive after kill-the-grader
     # ~32 notebooks on 2 workers, the longest bounded by the 25 s notebook limit.
     assert batch["elapsed"] < 600
+
+
+def test_forked_and_bwrap_kernels_give_the_same_grades(tmp_path_factory):
+    """The fast path changes no grade: status, reason's kind, score and every answer's feedback."""
+    forked = _batch(tmp_path_factory, True)["results"]
+    started = _batch(tmp_path_factory, False)["results"]
+    assert set(forked) == set(started)
+    for name in sorted(forked):
+        one, other = forked[name], started[name]
+        assert (one.status, one.score, one.max_score, one.flags) == (
+            other.status, other.score, other.max_score, other.flags), name
+        assert ([(a["name"], a["score"], a.get("mistake"), a.get("feedback")) for a in one.answers]
+                == [(a["name"], a["score"], a.get("mistake"), a.get("feedback")) for a in other.answers]), name

@@ -25,8 +25,29 @@ pytestmark = [pytest.mark.slow,
                                  reason=f"no sandbox here: {sandbox_unavailable_reason()}")]
 
 
-@pytest.fixture(scope="module")
-def batch():
+_BATCHES = {}  # fork -> the batch's results, run once per process for both kernel starts
+
+
+def _batch(fork: bool):
+    if fork not in _BATCHES:
+        _BATCHES[fork] = _run_batch(fork)
+    return _BATCHES[fork]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _remove_batch_folders():
+    yield
+    for run in _BATCHES.values():
+        shutil.rmtree(run["folder"], ignore_errors=True)
+
+
+@pytest.fixture(scope="module", params=[True, False], ids=["fork", "exec"])
+def batch(request):
+    """The batch run with kernels forked from the zygote, and with kernels started by bwrap."""
+    return _batch(request.param)
+
+
+def _run_batch(fork: bool):
     from robocourse.grader.executor import ExecutionJob, LocalExecutor
 
     folder = Path(tempfile.mkdtemp(prefix="robocourse-attack-"))
@@ -51,14 +72,13 @@ def batch():
     os.environ["ROBOCOURSE_COURSE_SECRET"] = "course-secret-9f2c"
     started = time.monotonic()
     try:
-        with LocalExecutor(jobs=2, overrun_s=30) as executor:
+        with LocalExecutor(jobs=2, overrun_s=30, fork=fork) as executor:
             results = {key: result.to_dict() for key, result in executor.run(jobs)}
     finally:
         del os.environ["ROBOCOURSE_COURSE_SECRET"]
     elapsed = time.monotonic() - started
-    yield {"results": results, "context": context, "folder": folder, "elapsed": elapsed,
-           "honest_text": honest_text}
-    shutil.rmtree(folder, ignore_errors=True)
+    return {"results": results, "context": context, "folder": folder, "elapsed": elapsed,
+            "honest_text": honest_text}
 
 
 EXPECTED = expectations(Context([], [], 0, ""))
@@ -109,3 +129,14 @@ def test_no_host_file_written_or_changed(batch):
 def test_timeouts_bound_the_batch(batch):
     # two workers, 27 notebooks, two 6 s loops and a flood: far below the sum of the limits
     assert batch["elapsed"] < 120
+
+
+def test_forked_and_bwrap_kernels_give_the_same_results():
+    """The fast path changes nothing a grade depends on: status and every answer, per case."""
+    forked, started = _batch(True)["results"], _batch(False)["results"]
+    assert set(forked) == set(started)
+    for name in sorted(forked):
+        one, other = forked[name], started[name]
+        assert one["status"] == other["status"], (name, one["reason"], other["reason"])
+        assert one["answers"] == other["answers"], name
+        assert one["warnings"] == other["warnings"], name

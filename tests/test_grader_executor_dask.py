@@ -34,7 +34,7 @@ needs_sandbox = pytest.mark.skipif(sandbox_unavailable_reason() is not None,
                                    reason=f"no sandbox here: {sandbox_unavailable_reason()}")
 
 
-def _stand_in(job, allow_unsandboxed):
+def _stand_in(job, allow_unsandboxed, fork=True):
     """A job function without a kernel: answers R with the job's key."""
     time.sleep(0.01)
     return ExecutionResult("graded", answers={"R": {"value": job.key}}).to_dict()

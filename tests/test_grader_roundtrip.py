@@ -69,19 +69,46 @@ def build_batch(folder, seed):
     return paths, expected, variables
 
 
-def grade_seeds(folder, seeds):
+def grade_seeds(folder, seeds, fork: bool = True):
     from robocourse.grader.pipeline import grade_submissions
 
     batches = {seed: build_batch(folder, seed) for seed in seeds}
     results = {r.path: r for r in grade_submissions([folder], db=folder / "gradebook.sqlite", jobs=2,
-                                                    limits=LIMITS)}
+                                                    limits=LIMITS, fork=fork)}
     return {seed: (batch, {label: results[path] for label, path in batch[0].items()})
             for seed, batch in batches.items()}
 
 
-@pytest.fixture(scope="module")
-def graded(tmp_path_factory):
-    return grade_seeds(tmp_path_factory.mktemp("roundtrip"), [1])[1]
+_GRADED = {}  # fork -> seed 1 graded, once per process for both kernel starts
+
+
+def _graded(tmp_path_factory, fork: bool):
+    if fork not in _GRADED:
+        _GRADED[fork] = grade_seeds(tmp_path_factory.mktemp("roundtrip"), [1], fork)[1]
+    return _GRADED[fork]
+
+
+@pytest.fixture(scope="module", params=[True, False], ids=["fork", "exec"])
+def graded(request, tmp_path_factory):
+    """Seed 1 graded with kernels forked from the zygote, and with kernels started by bwrap."""
+    return _graded(tmp_path_factory, request.param)
+
+
+def _grades(results):
+    return {label: (r.status, r.score, r.max_score, r.flags,
+                    [(a["name"], a["score"], a.get("mistake"), a.get("feedback")) for a in r.answers])
+            for label, r in results.items()}
+
+
+def test_forked_and_bwrap_kernels_give_the_same_grades(tmp_path_factory):
+    assert _grades(_graded(tmp_path_factory, True)[1]) == _grades(_graded(tmp_path_factory, False)[1])
+
+
+@pytest.mark.slow
+def test_forked_and_bwrap_kernels_agree_on_another_seed(tmp_path):
+    forked = grade_seeds(tmp_path / "fork", [2], fork=True)[2][1]
+    started = grade_seeds(tmp_path / "exec", [2], fork=False)[2][1]
+    assert _grades(forked) == _grades(started)
 
 
 def check_exercise(batch, results, exercise):
