@@ -225,6 +225,24 @@ def _make_client_class():
 
         _async_is_alive = is_alive
 
+        def start_channels(self, shell=True, iopub=True, stdin=True, hb=True, control=True):
+            # No heartbeat thread: liveness comes from the pidfd. A kernel found dead at once
+            # would also stop that thread before it ran, and jupyter_client's thread then spins
+            # re-creating its socket until the process runs out of descriptors.
+            super().start_channels(shell, iopub, stdin, False, control)
+
+        async def wait_for_ready(self, timeout=None):
+            # Without a KernelManager, jupyter_client first polls is_alive() until it turns
+            # True (its heartbeat wait), so a kernel that died in setup (exit 70) would be
+            # waited on for the whole start-up timeout: watch its pidfd alongside.
+            waiting = asyncio.ensure_future(super().wait_for_ready(timeout))
+            while not waiting.done():
+                if not self._sandbox.is_alive():
+                    waiting.cancel()
+                    raise RuntimeError("the kernel died before it answered (see its log)")
+                await asyncio.wait([waiting], timeout=0.05)
+            return waiting.result()
+
     return PidfdKernelClient
 
 

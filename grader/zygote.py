@@ -10,8 +10,8 @@ student code runs:
 - its own pid namespace (it is pid 1 there: when it dies, everything it started dies),
   mount, network (loopback only), IPC and UTS namespaces;
 - fresh size-capped tmpfs mounts on the working directory, /tmp, /dev/shm and the
-  socket directory, a read-only one holding its connection file, and its own /proc; the rest of the filesystem is the outer
-  sandbox's read-only view;
+  socket directory, a read-only one holding its connection file, its own /dev/pts and /proc;
+  the rest of the filesystem is the outer sandbox's read-only view;
 - resource limits (address space, processes, file size, open files, CPU, no core);
 - a scrubbed environment, a fresh random uid and gid, no supplementary groups, no
   capabilities (bounding and ambient sets cleared), no_new_privs, and SIGKILL when the
@@ -101,14 +101,23 @@ def _clear_capabilities():
 def _isolate(request, log_fd):
     """Everything between fork and the kernel: runs as root in the child; raises on failure."""
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the zygote's reaper is not the kernel's
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGCHLD])  # blocked around the fork
     limits, uid = request["limits"], int(request["uid"])
     if not 100_000 <= uid < 2**31:
         raise ValueError(f"refusing uid {uid}")
+    size = int(limits["disk_bytes"])
+    # The kernel reads size= modulo 2**64, and tmpfs takes a size that wraps to 0 as
+    # "unlimited": refuse what bwrap's --size refuses (0 or above SIZE_MAX / 2).
+    if not 0 < size < 2**63:
+        raise ValueError(f"refusing disk size {size} bytes")
     _check(_libc.unshare(CLONE_NEWNS | CLONE_NEWNET | CLONE_NEWIPC | CLONE_NEWUTS), "unshare")
     _mount(None, "/", None, MS_REC | MS_PRIVATE)
-    size = int(limits["disk_bytes"])
     for target in ("/tmp", "/dev/shm", SANDBOX_HOME):
         _mount("tmpfs", target, "tmpfs", MS_NOSUID | MS_NODEV, f"mode=1777,size={size}")
+    # A devpts instance of its own (/dev/ptmx links to pts/ptmx): the zygote's is shared by
+    # every kernel, which would see (and count) the others' terminals, as bwrap's never do.
+    _mount("devpts", "/dev/pts", "devpts", MS_NOSUID | MS_NOEXEC,
+           "newinstance,ptmxmode=0666,mode=620")
     _mount("tmpfs", SOCKET_DIR, "tmpfs", MS_NOSUID | MS_NODEV | MS_NOEXEC,
            f"mode=1777,size={1 << 20}")
     # The connection file, on a tmpfs of its own made read-only before the kernel starts.
@@ -198,15 +207,21 @@ def _child(request, log_fd):
 
 def _spawn(request, log_fd, own_pid_ns):
     _check(_libc.unshare(CLONE_NEWPID), "unshare pid")
+    # No reaping until the pidfd is open: a child that fails its setup at once would be
+    # reaped first (pidfd_open then fails), and its freed pid could name another process.
+    signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGCHLD])
     try:
-        pid = os.fork()
-    except BaseException:
+        try:
+            pid = os.fork()
+        except BaseException:
+            _check(_libc.setns(own_pid_ns, CLONE_NEWPID), "setns pid")
+            raise
+        if pid == 0:
+            _child(request, log_fd)  # never returns; the child unblocks SIGCHLD in _isolate
         _check(_libc.setns(own_pid_ns, CLONE_NEWPID), "setns pid")
-        raise
-    if pid == 0:
-        _child(request, log_fd)
-    _check(_libc.setns(own_pid_ns, CLONE_NEWPID), "setns pid")
-    return os.pidfd_open(pid)
+        return os.pidfd_open(pid)
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGCHLD])
 
 
 def _reap(*_):
