@@ -44,7 +44,10 @@ from .sandbox import (MiB, SOCKET_DIR, KernelSandbox, KernelStartError, _kernel_
 DEFAULT_PRELOAD = ("numpy",)
 ZYGOTE_SOURCE = Path(__file__).with_name("zygote.py")
 _PORTS = {"shell_port": 1, "iopub_port": 2, "stdin_port": 3, "control_port": 4, "hb_port": 5}
-_ZYGOTE_CAPS = ("CAP_SYS_ADMIN", "CAP_SETUID", "CAP_SETGID", "CAP_SETPCAP", "CAP_NET_ADMIN")
+# CAP_KILL: a kernel's parent-death SIGKILL is sent as if by the dying zygote, with the
+# permission checks of kill(2); without it a kernel (another uid) outlives its zygote.
+_ZYGOTE_CAPS = ("CAP_SYS_ADMIN", "CAP_SETUID", "CAP_SETGID", "CAP_SETPCAP", "CAP_NET_ADMIN",
+                "CAP_KILL")
 
 
 class ZygoteError(KernelStartError):
@@ -52,7 +55,7 @@ class ZygoteError(KernelStartError):
 
 
 def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True) -> list[str]:
-    """bwrap argv for the zygote: the kernels' read-only view, root with five capabilities."""
+    """bwrap argv for the zygote: the kernels' read-only view, root with six capabilities."""
     args = ["bwrap", "--unshare-pid", "--unshare-ipc", "--unshare-net", "--unshare-uts",
             "--unshare-cgroup-try", "--new-session", "--cap-drop", "ALL"]
     if die_with_parent:
