@@ -360,7 +360,7 @@ def test_killing_the_zygote_kills_its_kernels(kernels):
 
 
 GRADER = textwrap.dedent("""
-    import asyncio, sys
+    import asyncio, sys, threading
     from robocourse.grader.forkserver import ForkedKernelSandbox
     from robocourse.grader.sandbox import Limits
 
@@ -372,14 +372,20 @@ GRADER = textwrap.dedent("""
         print(reply["content"]["status"], flush=True)
         await asyncio.sleep(60)
 
-    asyncio.run(main())
+    if sys.argv[2] == "main":
+        asyncio.run(main())
+    else:  # a zygote started off the main thread has no bwrap --die-with-parent
+        runner = threading.Thread(target=asyncio.run, args=(main(),), daemon=True)
+        runner.start()
+        runner.join(90)
 """)
 
 
-def test_a_killed_grader_leaves_no_zygote_and_no_kernel_behind():
+@pytest.mark.parametrize("thread", ["main", "other"])
+def test_a_killed_grader_leaves_no_zygote_and_no_kernel_behind(thread):
     marker = f"robocourse-forktest-{secrets.token_hex(6)}"
     with tempfile.TemporaryFile() as errors:
-        grader = subprocess.Popen([sys.executable, "-c", GRADER, start_sleepers(marker)],
+        grader = subprocess.Popen([sys.executable, "-c", GRADER, start_sleepers(marker), thread],
                                   stdout=subprocess.PIPE, stderr=errors, stdin=subprocess.DEVNULL)
         try:
             ready, _, _ = select.select([grader.stdout], [], [], 60)
