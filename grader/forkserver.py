@@ -14,8 +14,10 @@ same interface (``ready``, ``kill_now``, ``close``, ``log_tail``), so ``execute.
 the executors use either. The grader holds a pidfd of each kernel (passed by the zygote
 over SCM_RIGHTS), so it signals and watches exactly that process, never a reused pid;
 the kernel is pid 1 of its namespace, so killing it takes everything it started along.
-If the zygote dies (or the grader process does: bwrap --die-with-parent), its pid
-namespace goes and every kernel in it with it.
+The zygote is the init of its own pid namespace: when it dies, however it dies, every
+kernel dies with it. It exits when its channel closes, that is when the grader process
+ends, even by SIGKILL (and bwrap --die-with-parent watches too, for a zygote started on
+the main thread).
 
 >>> DEFAULT_PRELOAD
 ('numpy',)
@@ -56,7 +58,9 @@ class ZygoteError(KernelStartError):
 
 def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True) -> list[str]:
     """bwrap argv for the zygote: the kernels' read-only view, root with six capabilities."""
-    args = ["bwrap", "--unshare-pid", "--unshare-ipc", "--unshare-net", "--unshare-uts",
+    # --as-pid-1: the zygote is its namespace's init, so when it dies, however it dies, the
+    # kernel kills every process of the namespace: no kernel outlives its zygote.
+    args = ["bwrap", "--unshare-pid", "--as-pid-1", "--unshare-ipc", "--unshare-net", "--unshare-uts",
             "--unshare-cgroup-try", "--new-session", "--cap-drop", "ALL"]
     if die_with_parent:
         args.append("--die-with-parent")

@@ -347,13 +347,37 @@ def test_killing_the_zygote_kills_its_kernels(kernels):
         box, client = kernels.start(zygote=zygote)
         kernels.ask(client, start_sleepers(marker))
         assert wait_for(lambda: len(marked_pids(marker)) >= 2)
-        below = descendants(zygote.process.pid)  # bwrap's init, the zygote, kernel, sleepers
-        assert len(below) >= 5, below
+        below = descendants(zygote.process.pid)  # the zygote (pid 1 inside), kernel, sleepers
+        assert len(below) >= 4, below
         zygote.process.kill()
         zygote.process.wait(timeout=10)
         assert wait_for(lambda: not still_alive(below)), still_alive(below)
         assert not marked_pids(marker)
         assert wait_for(lambda: not box.is_alive())
+    finally:
+        zygote.close()
+        kill_marked(marker)
+
+
+def test_a_zygote_that_dies_by_itself_takes_its_kernels_along(kernels):
+    """The zygote is its namespace's init (bwrap --as-pid-1): its death, even by SIGKILL
+    with the grader alive and no parent-death signal involved, ends every kernel."""
+    from robocourse.grader.forkserver import Zygote
+
+    marker = f"robocourse-forktest-{secrets.token_hex(6)}"
+    zygote = Zygote()
+    try:
+        box, client = kernels.start(zygote=zygote)
+        kernels.ask(client, start_sleepers(marker))
+        assert wait_for(lambda: len(marked_pids(marker)) >= 2)
+        with open(f"/proc/{zygote.process.pid}/task/{zygote.process.pid}/children") as handle:
+            inner = int(handle.read().split()[0])  # the zygote itself, below bwrap's monitor
+        below = descendants(inner)
+        os.kill(inner, signal.SIGKILL)
+        assert wait_for(lambda: not still_alive(below)), still_alive(below)
+        assert not marked_pids(marker)
+        assert wait_for(lambda: not box.is_alive())
+        zygote.process.wait(timeout=10)  # the monitor notices and exits
     finally:
         zygote.close()
         kill_marked(marker)
