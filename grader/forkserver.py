@@ -38,8 +38,9 @@ import tempfile
 import threading
 from pathlib import Path
 
-from .sandbox import (MiB, SOCKET_DIR, KernelSandbox, KernelStartError, _kernel_environment,
-                      _python_roots, _system_binds, SANDBOX_HOME, require_sandbox)
+from .sandbox import (MiB, SANDBOX_HOME, SOCKET_DIR, KernelSandbox, KernelStartError, _bind_args,
+                      _environment_args, _kernel_environment, _python_roots, _system_binds,
+                      require_sandbox)
 
 # Imported once in the zygote, so every kernel has them at no cost. sympy and matplotlib
 # are left out: they cost the zygote's start-up more than a typical submission saves.
@@ -73,19 +74,8 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True)
         args += ["--perms", "1777", "--size", str(MiB), "--tmpfs", mount]
     args += ["--perms", "0755", "--dir", str(Path(SOCKET_DIR).parent),
              "--perms", "0755", "--dir", SOCKET_DIR, "--perms", "0755", "--dir", "/run/connection"]
-    made = {"/tmp", "/dev", "/home", "/run", "/usr"}
-    roots = _python_roots(python)
-    for root in roots:
-        parts = Path(root).parts[1:-1]
-        for index in range(len(parts)):
-            ancestor = "/" + "/".join(parts[: index + 1])
-            if ancestor not in made:
-                args += ["--perms", "0755", "--dir", ancestor]
-                made.add(ancestor)
-        args += ["--ro-bind", root, root]
-    args += ["--chdir", "/", "--clearenv"]
-    for name, value in _kernel_environment(uid=0).items():
-        args += ["--setenv", name, value]
+    args += _bind_args(read_only=_python_roots(python))
+    args += ["--chdir", "/"] + _environment_args(uid=0)
     source = ZYGOTE_SOURCE.read_text()
     return args + ["--", python, "-c", source, str(fd), ",".join(preload)]
 

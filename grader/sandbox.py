@@ -194,6 +194,30 @@ def _ancestors(path: str) -> list[str]:
     return ["/" + "/".join(parts[: i + 1]) for i in range(len(parts))]
 
 
+def _bind_args(read_only=(), read_write=()) -> list[str]:
+    """bwrap binds of host paths at the same place, their missing parents made traversable."""
+    args, made = [], {"/tmp", "/dev", "/home", "/run", "/usr"}
+    for path in list(read_only) + list(read_write):
+        for ancestor in _ancestors(path):
+            # bwrap running as root creates missing parents 0700; the kernel's uid must traverse them.
+            if ancestor not in made:
+                args += ["--perms", "0755", "--dir", ancestor]
+                made.add(ancestor)
+    for path in read_only:
+        args += ["--ro-bind", path, path]
+    for path in read_write:
+        args += ["--bind", path, path]
+    return args
+
+
+def _environment_args(uid: int) -> list[str]:
+    """bwrap options that replace the whole environment by the kernel's."""
+    args = ["--clearenv"]
+    for name, value in _kernel_environment(uid).items():
+        args += ["--setenv", name, value]
+    return args
+
+
 def _bwrap_prefix(system: list[str], *, uid: int, disk_bytes: int,
                   read_only: list[str] = (), read_write: list[str] = ()) -> list[str]:
     """bwrap ... setpriv ... argv prefix; the command to run follows it."""
@@ -208,20 +232,8 @@ def _bwrap_prefix(system: list[str], *, uid: int, disk_bytes: int,
         args += ["--perms", "1777", "--size", str(int(disk_bytes)), "--tmpfs", mount]
     args += ["--perms", "0755", "--dir", str(Path(SOCKET_DIR).parent),
              "--perms", "1777", "--size", str(MiB), "--tmpfs", SOCKET_DIR]
-    made = {"/tmp", "/dev", "/home", str(Path(SOCKET_DIR).parent)} | {"/usr"}
-    for path in list(read_only) + list(read_write):
-        for ancestor in _ancestors(path):
-            # bwrap running as root creates missing parents 0700; the kernel's uid must traverse them.
-            if ancestor not in made:
-                args += ["--perms", "0755", "--dir", ancestor]
-                made.add(ancestor)
-    for path in read_only:
-        args += ["--ro-bind", path, path]
-    for path in read_write:
-        args += ["--bind", path, path]
-    args += ["--chdir", SANDBOX_HOME, "--clearenv"]
-    for name, value in _kernel_environment(uid).items():
-        args += ["--setenv", name, value]
+    args += _bind_args(read_only, read_write)
+    args += ["--chdir", SANDBOX_HOME] + _environment_args(uid)
     args += ["--", "setpriv", f"--reuid={uid}", f"--regid={uid}", "--clear-groups",
              "--no-new-privs", "--inh-caps=-all", "--bounding-set=-all"]
     return args

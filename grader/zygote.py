@@ -47,7 +47,7 @@ CLONE_NEWPID = 0x20000000
 CLONE_NEWNET = 0x40000000
 MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC, MS_REMOUNT = 1, 2, 4, 8, 32
 MS_REC, MS_PRIVATE = 0x4000, 1 << 18
-PR_SET_PDEATHSIG, PR_SET_DUMPABLE, PR_SET_NO_NEW_PRIVS, PR_CAPBSET_DROP = 1, 4, 38, 24
+PR_SET_PDEATHSIG, PR_SET_NO_NEW_PRIVS, PR_CAPBSET_DROP = 1, 38, 24
 PR_CAP_AMBIENT, PR_CAP_AMBIENT_CLEAR_ALL = 47, 4
 SIOCSIFFLAGS, IFF_UP, IFF_LOOPBACK, IFF_RUNNING = 0x8914, 0x1, 0x8, 0x40
 SETUP_FAILED = 70
@@ -161,9 +161,9 @@ def _isolate(request, log_fd):
     os.setresuid(uid, uid, uid)  # clears the permitted and effective capability sets
     _clear_capabilities()  # the inheritable set survives setresuid; empty it as well
     _check(_libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0), "parent-death signal")
-    # setresuid without an exec leaves the process non-dumpable, so its own /proc/self/fd and
-    # environ would be root's: dumpable again, as a freshly started kernel is (no core: RLIMIT_CORE 0).
-    _check(_libc.prctl(PR_SET_DUMPABLE, 1, 0, 0, 0), "dumpable")
+    # setresuid without an exec leaves the process non-dumpable: its /proc entries stay root's
+    # (no ptrace, no /proc/<pid>/mem or environ, even by its own children). Stricter than a
+    # started kernel, and kept so: nothing a notebook needs lives there.
     if os.getuid() != uid or os.geteuid() != uid or os.getgid() != uid or os.getgroups():
         raise RuntimeError("the uid did not change")
     with open("/proc/self/status") as handle:
