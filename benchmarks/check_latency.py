@@ -25,11 +25,13 @@ NBCLIENT = (
 )
 
 
-def best(cmd: list[str], runs: int) -> float:
+def best(cmd: list[str], runs: int, cwd: str | None = None) -> float:
     times = []
     for _ in range(runs):
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        # In the notebook's own folder: a kernel's cwd is on its sys.path, and a stray module
+        # in the caller's folder (a numpy.py in /tmp) would change what is measured.
+        subprocess.run(cmd, check=True, capture_output=True, cwd=cwd)
         times.append(time.perf_counter() - t0)
     return min(times)
 
@@ -50,8 +52,8 @@ def main() -> None:
                        check=True, capture_output=True)
         check_s, nbclient_s = float("inf"), float("inf")
         for _ in range(args.runs):  # interleaved, so a busy moment hits both alike
-            check_s = min(check_s, best([robocourse, "check", str(solved), "--json"], 1))
-            nbclient_s = min(nbclient_s, best([sys.executable, "-c", NBCLIENT, str(solved)], 1))
+            check_s = min(check_s, best([robocourse, "check", str(solved), "--json"], 1, tmp))
+            nbclient_s = min(nbclient_s, best([sys.executable, "-c", NBCLIENT, str(solved)], 1, tmp))
     print(json.dumps({"benchmark": "check_latency", "exercise": args.exercise, "runs": args.runs,
                       "check_s": round(check_s, 3), "nbclient_s": round(nbclient_s, 3),
                       "ratio": round(check_s / nbclient_s, 2)}))

@@ -95,7 +95,8 @@ def run_baseline(paths) -> float:
     started = time.perf_counter()
     for path in paths:
         nb = nbformat.read(path, as_version=4)
-        NotebookClient(nb, timeout=60, kernel_name="python3").execute()
+        NotebookClient(nb, timeout=60, kernel_name="python3",
+                       resources={"metadata": {"path": str(path.parent)}}).execute()
     return time.perf_counter() - started
 
 
