@@ -1,7 +1,8 @@
 """Run one untrusted notebook in a fresh sandboxed kernel and return its answers as JSON data.
 
 ``execute_notebook(nb, requests, limits)`` validates the notebook, runs every code cell in a
-new kernel (``sandbox.KernelSandbox``) with nbclient under per-cell and per-notebook wall
+new kernel (``sandbox.KernelSandbox``, or a ``forkserver.ForkedKernelSandbox`` the caller
+passes) with nbclient under per-cell and per-notebook wall
 time and a cap on all output, then runs the extraction cell of ``extract`` and reads back
 exactly one nonce-tagged result. Whatever the notebook does, the outcome is an
 ``ExecutionResult`` with a status:

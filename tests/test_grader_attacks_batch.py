@@ -8,7 +8,9 @@ status (and, where it ran, its honest answers their marks), every honest noteboo
 same batch gets full marks, and the batch finishes.  The execution-level builders of
 ``attack_notebooks`` are reused; what only the pipeline sees (metadata claiming another
 student or exercise, stolen course files, answers that depend on what an attack reached)
-is added here.  Every kernel runs under ``ATTACK_LIMITS``.
+is added here.  Every kernel runs under ``ATTACK_LIMITS``.  The batch is graded twice, with
+kernels forked from the zygote and with kernels started by bwrap (one course secret, so the
+same variants), and the two must give every submission the same grade.
 """
 
 from __future__ import annotations

@@ -7,7 +7,9 @@ unanswered notebook must grade zero with status `graded`; and a notebook in whic
 answer of each exercise is perturbed (a named mistake's wrong value where the answer has
 one, otherwise an entry moved outside any tolerance) must lose exactly the perturbed
 answers' points, with feedback naming the mistake, and keep every other answer.
-The loop is over `catalogue.REGISTRY`, so new generators are covered as they land.
+The loop is over `catalogue.REGISTRY`, so new generators are covered as they land. Seed 1
+is graded with kernels forked from the zygote and with kernels started by bwrap, and the
+two must agree on every grade and feedback line (seed 2 too, among the slow tests).
 """
 
 from __future__ import annotations
