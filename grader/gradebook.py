@@ -22,7 +22,7 @@ from typing import Any, Iterable, Iterator, Mapping
 
 __all__ = [
     "Gradebook", "GradebookError", "AnswerScore", "SubmissionRecord", "content_hash",
-    "POLICIES",
+    "POLICIES", "RETRIED_STATUSES",
 ]
 
 SCHEMA_VERSION = 1
@@ -77,6 +77,11 @@ CREATE TABLE IF NOT EXISTS answers (
 );
 CREATE INDEX IF NOT EXISTS submissions_by_student ON submissions (student_id, assignment_id);
 """
+
+
+# Outcomes that say nothing about the submission, only that the grader could not run it (no
+# kernel started, a grader bug): re-running ``grade`` grades such a file again.
+RETRIED_STATUSES = ("sandbox-error", "grader-error")
 
 
 class GradebookError(ValueError):
@@ -234,30 +239,41 @@ class Gradebook:
 
     # -- submissions ------------------------------------------------------------------
     def is_recorded(self, student_id: str, assignment_id: str, digest: str) -> bool:
+        """Whether this content is recorded with a grade that stands (a grader-side failure,
+        ``RETRIED_STATUSES``, does not: the next run grades that file again)."""
         row = self._db.execute(
-            "SELECT 1 FROM submissions WHERE student_id = ? AND assignment_id = ? AND content_hash = ?",
+            "SELECT status FROM submissions WHERE student_id = ? AND assignment_id = ? AND content_hash = ?",
             (student_id, assignment_id, digest),
         ).fetchone()
-        return row is not None
+        return row is not None and row[0] not in RETRIED_STATUSES
 
     def record(self, rec: SubmissionRecord) -> int | None:
         """Record a graded submission as its next attempt; None if that content is already recorded.
 
-        The submission and its answer rows are one transaction.
+        A record of the same content that failed on the grader's side (``RETRIED_STATUSES``) is
+        replaced, keeping its attempt number. The submission and its answer rows are one
+        transaction.
         """
         with self._write() as db:
-            if db.execute(
-                "SELECT 1 FROM submissions WHERE student_id = ? AND assignment_id = ? AND content_hash = ?",
+            previous = db.execute(
+                "SELECT id, status, attempt FROM submissions WHERE student_id = ? AND assignment_id = ? "
+                "AND content_hash = ?",
                 (rec.student_id, rec.assignment_id, rec.content_hash),
-            ).fetchone():
+            ).fetchone()
+            if previous is not None and previous["status"] not in RETRIED_STATUSES:
                 return None
             db.execute("INSERT OR IGNORE INTO students (id) VALUES (?)", (rec.student_id,))
             db.execute("INSERT OR IGNORE INTO assignments (id, title) VALUES (?, ?)",
                        (rec.assignment_id, rec.assignment_id))
-            (attempt,) = db.execute(
-                "SELECT COALESCE(MAX(attempt), 0) + 1 FROM submissions WHERE student_id = ? AND assignment_id = ?",
-                (rec.student_id, rec.assignment_id),
-            ).fetchone()
+            if previous is not None:
+                db.execute("DELETE FROM submissions WHERE id = ?", (previous["id"],))  # answers cascade
+                attempt = previous["attempt"]
+            else:
+                (attempt,) = db.execute(
+                    "SELECT COALESCE(MAX(attempt), 0) + 1 FROM submissions WHERE student_id = ? "
+                    "AND assignment_id = ?",
+                    (rec.student_id, rec.assignment_id),
+                ).fetchone()
             cur = db.execute(
                 "INSERT INTO submissions (student_id, assignment_id, attempt, path, content_hash, submitted_at, "
                 "graded_at, status, reason, score, max_score, exercises, cell_timing, execution_log) "

@@ -161,3 +161,26 @@ def test_exports_parse_back(tmp_path):
     with pytest.raises(ValueError, match="export format"):
         export_grades(gb, "blackboard")
     gb.close()
+
+
+def test_a_grader_side_failure_is_graded_again_in_place(tmp_path):
+    """sandbox-error / grader-error say nothing of the submission: the next run grades the same
+    file again and its record replaces the failed one (same attempt); a real grade stays."""
+    with Gradebook(tmp_path / "gb.sqlite") as gb:
+        first = AnswerScore("R", 0.0, 2.0, "no answers: sandbox-error")
+        gb.record(SubmissionRecord("s1", "hw", "s1.ipynb", "h1", "graded", score=1, max_score=2,
+                                   answers=(AnswerScore("R", 1.0, 2.0, "half"),)))
+        gb.record(SubmissionRecord("s1", "hw", "s1.ipynb", "h2", "sandbox-error", reason="no kernel",
+                                   max_score=2, answers=(first,)))
+        assert gb.is_recorded("s1", "hw", "h1") and not gb.is_recorded("s1", "hw", "h2")
+        again = gb.record(SubmissionRecord("s1", "hw", "s1.ipynb", "h2", "graded", score=2, max_score=2,
+                                           answers=(AnswerScore("R", 2.0, 2.0, "correct"),)))
+        assert again is not None and gb.is_recorded("s1", "hw", "h2")
+        rows = {r["content_hash"]: r for r in gb.submissions(student_id="s1")}
+        assert [rows["h1"]["attempt"], rows["h2"]["attempt"]] == [1, 2]
+        assert rows["h2"]["status"] == "graded" and rows["h2"]["score"] == 2
+        assert [a["feedback"] for a in rows["h2"]["answers"]] == ["correct"]
+        # a grade that stands is never replaced
+        assert gb.record(SubmissionRecord("s1", "hw", "s1.ipynb", "h1", "graded", score=0,
+                                          max_score=2)) is None
+        assert gb.integrity_ok()

@@ -244,3 +244,39 @@ def test_reference_reaches_the_feedback_only_when_the_assignment_says_so(tmp_pat
     number = repr(spec.reference[0][1])[:6]
     assert number in render_page(row, {"id": "s1"}, {"id": "hw1", "reveal": "reference"})
     assert number not in render_page(row, {"id": "s1"}, {"id": "hw1", "reveal": "none"})
+
+
+def test_a_run_that_failed_on_the_graders_side_is_graded_again(tmp_path):
+    from robocourse.exercises.notebook import build_notebook, write_notebook
+    from robocourse.grader.execute import ExecutionResult
+    from robocourse.grader.executor import Executor
+    from robocourse.grader.gradebook import Gradebook
+
+    class Flaky(Executor):
+        """No kernel starts on the first run; on the second, every answer is R = the identity."""
+
+        def __init__(self, status):
+            self.status, self.ran = status, 0
+
+        def run(self, jobs):
+            for job in jobs:
+                self.ran += 1
+                if self.status != "graded":
+                    yield job.key, ExecutionResult(self.status, "the kernel did not start: zygote gone")
+                    continue
+                identity = {"$array": {"dtype": "float", "shape": [3, 3],
+                                       "data": [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}}
+                yield job.key, ExecutionResult("graded", answers={"R": {"value": identity}})
+
+    write_notebook(build_notebook([ELEMENTARY_ROTATION.variant(seed=1)]), tmp_path / "p1.ipynb")
+    db = tmp_path / "gb.sqlite"
+    first = list(grade_submissions([tmp_path], db=db, executor=Flaky("sandbox-error")))
+    retry = Flaky("graded")
+    second = list(grade_submissions([tmp_path], db=db, executor=retry))
+    third = list(grade_submissions([tmp_path], db=db, executor=retry))
+    assert [r.status for r in first] == ["sandbox-error"]
+    assert [r.status for r in second] == ["graded"] and not second[0].already_graded
+    assert third[0].already_graded and retry.ran == 1  # a grade that stands is not rerun
+    with Gradebook(db) as gb:
+        rows = gb.submissions()
+    assert [(r["status"], r["attempt"]) for r in rows] == [("graded", 1)]
