@@ -161,7 +161,7 @@ class Zygote:
         """Fork a kernel for one submission; returns a pidfd of it (the caller closes it)."""
         self.wait_ready()
         request = {"op": "spawn", "uid": uid, "connection": connection,
-                   "env": _kernel_environment(uid),
+                   "env": _kernel_environment(uid), "keep": _python_roots(self.python),
                    "limits": dict(limits.to_dict(), cpu_seconds=limits.effective_cpu_seconds)}
         _, fds = self._request(request, [log_fd])
         if len(fds) != 1:

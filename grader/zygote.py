@@ -25,7 +25,8 @@ never runs a kernel half-isolated. The zygote itself runs only this file; it nev
 executes student code, and a kernel never serves two submissions.
 
 Protocol (SOCK_SEQPACKET, one JSON object per message):
-  request  {"op": "spawn", "uid": int, "limits": {...}, "connection": {...}, "env": {...}}
+  request  {"op": "spawn", "uid": int, "limits": {...}, "connection": {...}, "env": {...},
+            "keep": [read-only directories of the interpreter]}
            with the log file's descriptor attached (SCM_RIGHTS)
   reply    {"ok": true} with a pidfd of the kernel attached, or {"ok": false, "error": str}
   request  {"op": "ping"} -> {"ok": true, "preloaded": [...], "modules": int}
@@ -46,7 +47,7 @@ CLONE_NEWIPC = 0x08000000
 CLONE_NEWPID = 0x20000000
 CLONE_NEWNET = 0x40000000
 MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC, MS_REMOUNT = 1, 2, 4, 8, 32
-MS_REC, MS_PRIVATE = 0x4000, 1 << 18
+MS_BIND, MS_REC, MS_PRIVATE = 0x1000, 0x4000, 1 << 18
 PR_SET_PDEATHSIG, PR_SET_NO_NEW_PRIVS, PR_CAPBSET_DROP = 1, 38, 24
 PR_CAP_AMBIENT, PR_CAP_AMBIENT_CLEAR_ALL = 47, 4
 SIOCSIFFLAGS, IFF_UP, IFF_LOOPBACK, IFF_RUNNING = 0x8914, 0x1, 0x8, 0x40
@@ -98,6 +99,16 @@ def _clear_capabilities():
     _check(_libc.capset(header, data), "capset")
 
 
+def _make_parents(path):
+    """Create path's missing directories, root's and traversable (0755) whatever the umask."""
+    current = ""
+    for part in path.strip("/").split("/"):
+        current += "/" + part
+        if not os.path.isdir(current):
+            os.mkdir(current)
+            os.chmod(current, 0o755)
+
+
 def _isolate(request, log_fd):
     """Everything between fork and the kernel: runs as root in the child; raises on failure."""
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # the zygote's reaper is not the kernel's
@@ -112,8 +123,19 @@ def _isolate(request, log_fd):
         raise ValueError(f"refusing disk size {size} bytes")
     _check(_libc.unshare(CLONE_NEWNS | CLONE_NEWNET | CLONE_NEWIPC | CLONE_NEWUTS), "unshare")
     _mount(None, "/", None, MS_REC | MS_PRIVATE)
-    for target in ("/tmp", "/dev/shm", SANDBOX_HOME):
+    private = ("/tmp", "/dev/shm", SANDBOX_HOME)
+    # The interpreter's read-only directories that lie under a private mount (a CI venv in
+    # /tmp): held open now, bound again on top of the fresh tmpfs that would hide them.
+    held = [(path, os.open(path, os.O_PATH | os.O_DIRECTORY | os.O_CLOEXEC))
+            for path in request.get("keep", ())
+            if any(path.startswith(target + "/") for target in private)]
+    for target in private:
         _mount("tmpfs", target, "tmpfs", MS_NOSUID | MS_NODEV, f"mode=1777,size={size}")
+    for path, descriptor in held:
+        _make_parents(path)
+        _mount(f"/proc/self/fd/{descriptor}", path, None, MS_BIND | MS_REC)
+        _mount(None, path, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
+        os.close(descriptor)
     # A devpts instance of its own (/dev/ptmx links to pts/ptmx): the zygote's is shared by
     # every kernel, which would see (and count) the others' terminals, as bwrap's never do.
     _mount("devpts", "/dev/pts", "devpts", MS_NOSUID | MS_NOEXEC,
@@ -202,10 +224,22 @@ def _child(request, log_fd):
             except OSError:
                 continue
         os._exit(SETUP_FAILED)
+    code = 0
     try:
         _run_kernel()
+    except SystemExit as stop:
+        code = stop.code if isinstance(stop.code, int) else 1
+    except BaseException:  # noqa: BLE001 - into the kernel's log, as an exec'd kernel would print it
+        import traceback
+
+        traceback.print_exc()
+        code = 1
     finally:
-        os._exit(0)
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
 
 
 def _spawn(request, log_fd, own_pid_ns):

@@ -16,6 +16,7 @@ import json
 import os
 import secrets
 import select
+import shutil
 import signal
 import socket
 import subprocess
@@ -23,6 +24,7 @@ import sys
 import tempfile
 import textwrap
 import time
+from pathlib import Path
 
 import pytest
 from nbformat.v4 import new_code_cell, new_notebook
@@ -532,3 +534,31 @@ def test_a_kernel_whose_setup_fails_runs_no_cell(zygote, kind, overrides, uid, r
     if kind == "fork":
         assert "sandbox setup failed" in result.log and reason in result.log, result.log
         assert time.monotonic() - started < 10  # found dead at once, not at the start-up timeout
+
+
+def test_an_interpreter_under_tmp_stays_visible_below_the_kernels_own_tmp(kernels, tmp_path):
+    """A venv in /tmp (as CI makes one) is bound into the sandbox; each kernel's fresh /tmp
+    must not hide it: a module imported from it after the fork still imports, read-only."""
+    import sysconfig
+
+    from robocourse.grader.forkserver import Zygote
+
+    venv = Path(tempfile.mkdtemp(prefix="robocourse-tmpvenv-", dir="/tmp")) / "venv"
+    try:
+        subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True,
+                       timeout=60)
+        python = venv / "bin" / "python"
+        site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                   check=True, capture_output=True, text=True, timeout=30).stdout.strip())
+        (site / "grader_env.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+        (site / "only_in_tmp_venv.py").write_text("WHERE = __file__\n")
+        zygote = Zygote(python=str(python))
+        try:
+            box, client = kernels.start(zygote=zygote)
+            seen = kernels.ask(client, "import json, os, only_in_tmp_venv as m\n"
+                                       "print(json.dumps([m.WHERE, os.access(m.WHERE, os.W_OK)]))")
+            assert seen == [str(site / "only_in_tmp_venv.py"), False]
+        finally:
+            zygote.close()
+    finally:
+        shutil.rmtree(venv.parent, ignore_errors=True)
