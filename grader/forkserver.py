@@ -113,20 +113,25 @@ class Zygote:
             theirs.close()
         self._channel = ours
         self._startup_timeout_s = startup_timeout_s
+        self._retired = False
         self.preloaded = None
 
     def _request(self, message: dict, fds=(), timeout: float = 30.0):
         with self._lock:
-            if self.process.poll() is not None:
-                raise ZygoteError(f"the kernel zygote has exited (code {self.process.returncode})"
-                                  f"{self._log_hint()}")
+            if not self.alive():
+                raise ZygoteError(f"the kernel zygote has stopped (exit code "
+                                  f"{self.process.poll()}){self._log_hint()}")
             try:
                 socket.send_fds(self._channel, [json.dumps(message).encode()], list(fds))
                 ready, _, _ = select.select([self._channel], [], [], timeout)
                 if not ready:
+                    # A late reply would answer the next request (a pidfd for the wrong
+                    # kernel): this zygote is done; shared_zygote() starts a new one.
+                    self._retire()
                     raise ZygoteError(f"the kernel zygote did not answer within {timeout} s")
                 data, received, _, _ = socket.recv_fds(self._channel, 1 << 16, 2)
             except OSError as error:
+                self._retire()
                 raise ZygoteError(f"the kernel zygote is unreachable: {error}"
                                   f"{self._log_hint()}") from None
         if not data:
@@ -155,7 +160,12 @@ class Zygote:
             self.preloaded = reply.get("preloaded", [])
 
     def alive(self) -> bool:
-        return self.process.poll() is None
+        return not self._retired and self.process.poll() is None
+
+    def _retire(self) -> None:
+        self._retired = True
+        if self.process.poll() is None:
+            self.process.kill()
 
     def spawn(self, *, uid: int, limits, connection: dict, log_fd: int) -> int:
         """Fork a kernel for one submission; returns a pidfd of it (the caller closes it)."""

@@ -562,3 +562,29 @@ def test_an_interpreter_under_tmp_stays_visible_below_the_kernels_own_tmp(kernel
             zygote.close()
     finally:
         shutil.rmtree(venv.parent, ignore_errors=True)
+
+
+def test_a_zygote_that_does_not_answer_in_time_is_retired_and_replaced(monkeypatch):
+    """A reply that comes late would answer the next request (a pidfd for the wrong kernel):
+    the zygote is stopped instead, and the process's next kernel comes from a new one."""
+    from robocourse.grader import forkserver
+
+    monkeypatch.setattr(forkserver, "_zygotes", {})
+    first = forkserver.shared_zygote()
+    try:
+        first.wait_ready()
+        with open(f"/proc/{first.process.pid}/task/{first.process.pid}/children") as handle:
+            inner = int(handle.read().split()[0])
+        os.kill(inner, signal.SIGSTOP)  # hung, as far as the grader can tell
+        with pytest.raises(forkserver.ZygoteError, match="did not answer"):
+            first._request({"op": "ping"}, timeout=0.5)
+        assert not first.alive()
+        with pytest.raises(forkserver.ZygoteError, match="stopped"):
+            first._request({"op": "ping"})
+        second = forkserver.shared_zygote()
+        assert second is not first
+        second.wait_ready()
+        assert second.alive()
+    finally:
+        forkserver.close_zygotes()
+        first.close()
