@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robocourse.grader.execute import tolerate_lost_wakeups
+
 nbformat = pytest.importorskip("nbformat")
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -189,6 +191,8 @@ def execute(path: Path, workdir: Path) -> tuple[dict, list, float]:
     start = time.monotonic()
     client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
                                      resources={"metadata": {"path": str(workdir)}})
+    # a slider cell's reply could otherwise sit unseen until CELL_TIMEOUT (see the function)
+    client.on_notebook_start = lambda notebook: tolerate_lost_wakeups(client.kc)
     client.execute()
     seconds = time.monotonic() - start
     lines = [line for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs
@@ -245,8 +249,10 @@ def test_notebook_without_the_viz_extra_says_so_and_still_runs(missing, tmp_path
     blocked = f"import sys\nfor _name in {missing!r}:\n    sys.modules[_name] = None\n"
     nb.cells.insert(0, nbformat.v4.new_code_cell(WARNINGS_AS_ERRORS + blocked))
     nb.cells.append(nbformat.v4.new_code_cell(READ_BACK))
-    nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
-                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
+                                     resources={"metadata": {"path": str(tmp_path)}})
+    client.on_notebook_start = lambda notebook: tolerate_lost_wakeups(client.kc)
+    client.execute()
     printed = "".join(o.text for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "stream")
     assert "ipywidgets is not installed" in printed
     assert "The 3-D viewer needs the viz extra" in printed

@@ -81,7 +81,11 @@ def test_notebook_viewer_is_inline_and_offline(tmp_path):
         import rerun_notebook
         print(summary.sink.kind, summary.samples["world/robot"], str(rerun_notebook.ESM_MOD)[:8] != "https://")
     """))]
-    nbclient.NotebookClient(nb, timeout=300, kernel_name="python3").execute()
+    from robocourse.grader.execute import tolerate_lost_wakeups
+
+    client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3")
+    client.on_notebook_start = lambda notebook: tolerate_lost_wakeups(client.kc)  # a widget cell
+    client.execute()
     outputs = nb.cells[0].outputs
     widgets = [o for o in outputs if o.output_type == "display_data"
                and "application/vnd.jupyter.widget-view+json" in o.get("data", {})]
