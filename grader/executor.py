@@ -13,10 +13,9 @@ costs only the job it held, which is reported as ``grader-error``; a job that ov
 limits by a wide margin gets its worker killed (and with it the kernel) and is reported
 as ``timeout``. Either way the batch goes on.
 
-A distributed backend (Dask) fits the same interface: submit the module-level
-``run_job(job)`` (picklable, returns a JSON dict) for each job with
-``client.submit(run_job, job, pure=False)`` and yield from ``as_completed``; warm kernels
-there would come from a worker plugin that keeps one ``KernelSandbox`` starting per worker.
+A distributed backend (Dask, ``executor_dask``) fits the same interface: it submits the
+module-level ``run_job(job)`` (picklable, returns a JSON dict) for each job; each Dask
+worker process forks its kernels from a zygote of its own.
 
 >>> default_jobs() >= 1
 True
@@ -36,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Iterator
 
 from .execute import ExecutionResult, execute_notebook_async
-from .sandbox import KernelSandbox, Limits
+from .sandbox import KernelSandbox, Limits, sandbox_unavailable_reason
 
 
 WORKER_MEMORY_BYTES = 8 * 1024**3  # address space of one pool worker process
@@ -75,8 +74,6 @@ def _error_result(status: str, reason: str, job: ExecutionJob) -> ExecutionResul
 def new_sandbox(limits, *, allow_unsandboxed: bool = False, fork: bool = True) -> KernelSandbox:
     """A fresh sandbox for one job: forked from this process's zygote (``forkserver``) when
     ``fork`` and the sandbox is available, else started by bwrap (or unsandboxed, if allowed)."""
-    from .sandbox import sandbox_unavailable_reason
-
     if fork and sandbox_unavailable_reason() is None:
         from .forkserver import ForkedKernelSandbox
 

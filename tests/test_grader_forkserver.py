@@ -340,7 +340,17 @@ def test_kill_now_takes_everything_the_kernel_started_along(kernels):
         kill_marked(marker)
 
 
-def test_killing_the_zygote_kills_its_kernels(kernels):
+def inner_zygote_pid(zygote) -> int:
+    """Host pid of the zygote itself, the child of bwrap's monitor (zygote.process)."""
+    with open(f"/proc/{zygote.process.pid}/task/{zygote.process.pid}/children") as handle:
+        return int(handle.read().split()[0])
+
+
+@pytest.mark.parametrize("victim", ["monitor", "zygote"])
+def test_a_dying_zygote_takes_its_kernels_along(kernels, victim):
+    """Whether bwrap's monitor is killed (the grader stopping its zygote) or the zygote itself
+    dies by SIGKILL with the grader alive (no parent-death signal involved: it is its
+    namespace's init, bwrap --as-pid-1), every kernel and all they started end."""
     from robocourse.grader.forkserver import Zygote
 
     marker = f"robocourse-forktest-{secrets.token_hex(6)}"
@@ -349,37 +359,14 @@ def test_killing_the_zygote_kills_its_kernels(kernels):
         box, client = kernels.start(zygote=zygote)
         kernels.ask(client, start_sleepers(marker))
         assert wait_for(lambda: len(marked_pids(marker)) >= 2)
-        below = descendants(zygote.process.pid)  # the zygote (pid 1 inside), kernel, sleepers
+        inner = inner_zygote_pid(zygote)
+        below = descendants(inner) | {identity(inner)}  # the zygote, its kernel, the sleepers
         assert len(below) >= 4, below
-        zygote.process.kill()
+        os.kill(zygote.process.pid if victim == "monitor" else inner, signal.SIGKILL)
+        assert wait_for(lambda: not still_alive(below)), still_alive(below)
+        assert not marked_pids(marker)
+        assert wait_for(lambda: not box.is_alive())
         zygote.process.wait(timeout=10)
-        assert wait_for(lambda: not still_alive(below)), still_alive(below)
-        assert not marked_pids(marker)
-        assert wait_for(lambda: not box.is_alive())
-    finally:
-        zygote.close()
-        kill_marked(marker)
-
-
-def test_a_zygote_that_dies_by_itself_takes_its_kernels_along(kernels):
-    """The zygote is its namespace's init (bwrap --as-pid-1): its death, even by SIGKILL
-    with the grader alive and no parent-death signal involved, ends every kernel."""
-    from robocourse.grader.forkserver import Zygote
-
-    marker = f"robocourse-forktest-{secrets.token_hex(6)}"
-    zygote = Zygote()
-    try:
-        box, client = kernels.start(zygote=zygote)
-        kernels.ask(client, start_sleepers(marker))
-        assert wait_for(lambda: len(marked_pids(marker)) >= 2)
-        with open(f"/proc/{zygote.process.pid}/task/{zygote.process.pid}/children") as handle:
-            inner = int(handle.read().split()[0])  # the zygote itself, below bwrap's monitor
-        below = descendants(inner)
-        os.kill(inner, signal.SIGKILL)
-        assert wait_for(lambda: not still_alive(below)), still_alive(below)
-        assert not marked_pids(marker)
-        assert wait_for(lambda: not box.is_alive())
-        zygote.process.wait(timeout=10)  # the monitor notices and exits
     finally:
         zygote.close()
         kill_marked(marker)
@@ -573,9 +560,7 @@ def test_a_zygote_that_does_not_answer_in_time_is_retired_and_replaced(monkeypat
     first = forkserver.shared_zygote()
     try:
         first.wait_ready()
-        with open(f"/proc/{first.process.pid}/task/{first.process.pid}/children") as handle:
-            inner = int(handle.read().split()[0])
-        os.kill(inner, signal.SIGSTOP)  # hung, as far as the grader can tell
+        os.kill(inner_zygote_pid(first), signal.SIGSTOP)  # hung, as far as the grader can tell
         with pytest.raises(forkserver.ZygoteError, match="did not answer"):
             first._request({"op": "ping"}, timeout=0.5)
         assert not first.alive()
