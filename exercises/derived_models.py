@@ -10,6 +10,11 @@ such as ``eom/two-link`` or ``jacobian/elbow/3``.  `get(key, derive)` reads one 
 milliseconds; where the file does not hold the key it calls `derive()` (the same answer,
 only slower).
 
+Each record also holds the result as sympy prints it (``sympy.sstr``; for equations of
+motion, each field's).  `printed(key, derive)` returns that text without importing sympy
+(0.3 CPU-s on its own), for a `solve` or `new-exercise` whose answer key or question only
+shows the derivation; where the file lacks it, the result is derived and printed now.
+
 The keys and their derivations are listed by `derivations()` (this module's equations of
 motion, `robocourse.exercises.jacobians.shipped_derivations()`, the coordinate determinants
 of `robocourse.exercises.lagrange.shipped_derivations()` and the generalised inputs of
@@ -26,7 +31,7 @@ from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
 
-__all__ = ["SYSTEMS", "derivations", "equations_of_motion", "derive", "get", "shipped", "write_shipped"]
+__all__ = ["SYSTEMS", "derivations", "equations_of_motion", "derive", "get", "printed", "shipped", "write_shipped"]
 
 _FILE = Path(__file__).with_name("derived_models.json")
 _FORMAT = 2
@@ -65,9 +70,26 @@ def _encode(value) -> dict:
                 if isinstance(getattr(value, f.name), str)
                 else sp.srepr(getattr(value, f.name))
                 for f in fields(value)
-            }
+            },
+            "eom_str": _print(value),
         }
-    return {"expr": sp.srepr(value)}
+    return {"expr": sp.srepr(value), "str": _print(value)}
+
+
+def _print(value) -> str | dict[str, str]:
+    """`value` as sympy prints it; equations of motion field by field (their name and notes as they are)."""
+    import sympy as sp
+
+    from robocourse.solutions.lagrange import EquationsOfMotion
+
+    if isinstance(value, EquationsOfMotion):
+        return {
+            f.name: getattr(value, f.name)
+            if isinstance(getattr(value, f.name), str)
+            else sp.sstr(getattr(value, f.name))
+            for f in fields(value)
+        }
+    return sp.sstr(value)
 
 
 @functools.lru_cache(maxsize=1)
@@ -107,6 +129,14 @@ def shipped(key: str):
 
 
 _CACHE: dict[str, object] = {}
+
+
+def printed(key: str, derive: Callable) -> str | dict[str, str]:
+    """The result under `key` as sympy prints it (a dict of fields for equations of motion):
+    read from the file without importing sympy where it holds the text, else derived and printed."""
+    data = _shipped_data().get(key)
+    text = None if data is None else data.get("str", data.get("eom_str"))
+    return text if text is not None else _print(get(key, derive))
 
 
 def get(key: str, derive: Callable):

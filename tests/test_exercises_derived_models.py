@@ -89,3 +89,38 @@ def test_shipped_coordinate_determinants_print_as_a_fresh_derivation():
 
     for key, derive in lagrange.shipped_derivations().items():
         assert str(derived_models.shipped(key)) == str(derive()), key
+
+
+@pytest.mark.parametrize("key", KEYS)
+def test_printed_form_is_the_shipped_result_as_sympy_prints_it(key):
+    result = derived_models.shipped(key)
+    text = derived_models.printed(key, lambda: pytest.fail("a shipped key is not derived again"))
+    if key.startswith("eom/"):
+        assert text == {
+            name: value if isinstance(value, str) else sp.sstr(value) for name, value in vars(result).items()
+        }
+    else:
+        assert text == sp.sstr(result)
+
+
+def test_printed_form_is_read_without_importing_sympy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from robocourse.exercises import derived_models as d\n"
+        f"texts = [d.printed(k, None) for k in {KEYS!r}]\n"
+        "assert all(texts)\n"
+        "assert 'sympy' not in sys.modules, 'sympy was imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_printed_form_falls_back_to_deriving(monkeypatch):
+    monkeypatch.setattr(derived_models, "_shipped_data", lambda: {})
+    monkeypatch.setattr(derived_models, "_CACHE", {})
+    assert (
+        derived_models.printed("eom/single-link", lambda: derived_models.derive("single-link"))["M"]
+        == "Matrix([[I1 + a1**2*m1]])"
+    )
