@@ -15,6 +15,12 @@ motion, each field's).  `printed(key, derive)` returns that text without importi
 (0.3 CPU-s on its own), for a `solve` or `new-exercise` whose answer key or question only
 shows the derivation; where the file lacks it, the result is derived and printed now.
 
+The records of the chapter 3 Jacobians, positions and determinants (keys starting with one of
+`TERM_KEYS`) also hold the result as exact terms (`robocourse.exercises.trig_polynomials`:
+polynomials in symbols and in sines and cosines of sums of symbols), which `terms(key, derive)`
+reads without sympy: a variant's numbers are substituted into them and the result printed in
+pure Python (those exercises' answer keys and questions).
+
 The keys and their derivations are listed by `derivations()` (this module's equations of
 motion, `robocourse.exercises.jacobians.shipped_derivations()`, the coordinate determinants
 of `robocourse.exercises.lagrange.shipped_derivations()` and the generalised inputs of
@@ -31,7 +37,20 @@ from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
 
-__all__ = ["SYSTEMS", "derivations", "equations_of_motion", "derive", "get", "printed", "shipped", "write_shipped"]
+from . import trig_polynomials
+
+__all__ = [
+    "SYSTEMS",
+    "derivations",
+    "equations_of_motion",
+    "derive",
+    "get",
+    "printed",
+    "shipped",
+    "terms",
+    "TERM_KEYS",
+    "write_shipped",
+]
 
 _FILE = Path(__file__).with_name("derived_models.json")
 _FORMAT = 2
@@ -58,7 +77,12 @@ def derive(system: str):
 _DERIVE_EOM = {system: functools.partial(derive, system) for system in SYSTEMS}
 
 
-def _encode(value) -> dict:
+# The keys whose records also hold exact terms: the chapter 3 exercises' Jacobians, positions and
+# determinants, into which `solve` and `new-exercise` substitute a variant's lengths without sympy.
+TERM_KEYS = ("jacobian/", "point/", "singularity/")
+
+
+def _encode(value, key: str = "") -> dict:
     import sympy as sp
 
     from robocourse.solutions.lagrange import EquationsOfMotion
@@ -73,7 +97,10 @@ def _encode(value) -> dict:
             },
             "eom_str": _print(value),
         }
-    return {"expr": sp.srepr(value), "str": _print(value)}
+    record = {"expr": sp.srepr(value), "str": _print(value)}
+    if key.startswith(TERM_KEYS):
+        record["terms"] = trig_polynomials.encode(trig_polynomials.from_sympy(value))
+    return record
 
 
 def _print(value) -> str | dict[str, str]:
@@ -139,6 +166,22 @@ def printed(key: str, derive: Callable) -> str | dict[str, str]:
     return text if text is not None else _print(get(key, derive))
 
 
+_TERMS_CACHE: dict[str, trig_polynomials.Polynomial | trig_polynomials.Matrix] = {}
+
+
+def terms(key: str, derive: Callable) -> trig_polynomials.Polynomial | trig_polynomials.Matrix:
+    """The result under `key` as exact polynomials (`trig_polynomials`: a matrix of them, or one),
+    substituted into and printed without sympy: read from the file where it holds them, else the
+    result (shipped or derived) converted now (with sympy).  Kept for the process; do not mutate it."""
+    if key not in _TERMS_CACHE:
+        data = _shipped_data().get(key)
+        encoded = None if data is None else data.get("terms")
+        _TERMS_CACHE[key] = (
+            trig_polynomials.decode(encoded) if encoded is not None else trig_polynomials.from_sympy(get(key, derive))
+        )
+    return _TERMS_CACHE[key]
+
+
 def get(key: str, derive: Callable):
     """The result under `key`: shipped if the file holds it, else `derive()`; kept for the process."""
     if key not in _CACHE:
@@ -174,7 +217,7 @@ def write_shipped(path: str | Path = _FILE) -> Path:
     """Derive every result and write them to `path` (the build step; run after changing a derivation)."""
     import sympy
 
-    models = {key: _encode(derive_one()) for key, derive_one in sorted(derivations().items())}
+    models = {key: _encode(derive_one(), key) for key, derive_one in sorted(derivations().items())}
     payload = {"format": _FORMAT, "sympy": sympy.__version__, "models": models}
     path = Path(path)
     path.write_text(json.dumps(payload, indent=1, sort_keys=True) + "\n", encoding="utf-8")

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import random
 
+import numpy as np
 import pytest
 import sympy as sp
 
-from robocourse.exercises import derived_models
+from robocourse.exercises import derived_models, trig_polynomials
 
 
 def _same_at_random_states(a, b, trials: int = 5) -> None:
@@ -42,6 +43,21 @@ def _same_expressions_at_random_values(a, b, trials: int = 5) -> None:
         assert all(abs(x) < 1e-9 for x in (a - b).subs(values).evalf()), (a, b)
 
 
+def _terms_equal_at_random_values(terms, expected, trials: int = 5) -> None:
+    """Exact terms (`trig_polynomials`) and a sympy result agree at random values of every symbol."""
+    expected = sp.Matrix([expected]) if not hasattr(expected, "shape") else expected
+    rows = [[terms]] if isinstance(terms, dict) else terms
+    assert (len(rows), len(rows[0])) == expected.shape
+    symbols = sorted(expected.free_symbols, key=str)
+    names = {a for row in rows for p in row for m in p for a, _ in m}
+    rng = random.Random(7)
+    for _ in range(trials):
+        values = {s.name: rng.uniform(0.5, 2.0) for s in symbols}
+        want = np.asarray(expected.subs({s: values[s.name] for s in symbols}).evalf(), dtype=float)
+        got = np.array([[trig_polynomials.evaluate(p, values) for p in row] for row in rows], dtype=float)
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-9), (names, expected)
+
+
 def test_every_derivation_is_shipped():
     missing = [key for key in KEYS if derived_models.shipped(key) is None]
     assert not missing, f"not in derived_models.json: {missing}; run python -m robocourse.exercises.derived_models"
@@ -55,6 +71,9 @@ def test_shipped_result_equals_a_fresh_derivation(key):
         _same_at_random_states(derived_models.shipped(key), fresh)
     else:
         _same_expressions_at_random_values(derived_models.shipped(key), fresh)
+    if key.startswith(derived_models.TERM_KEYS):
+        # the exact terms solve and new-exercise print from are the fresh result too
+        _terms_equal_at_random_values(derived_models.terms(key, lambda: pytest.fail("a shipped key is derived")), fresh)
 
 
 def test_missing_file_falls_back_to_deriving(monkeypatch):
@@ -124,3 +143,37 @@ def test_printed_form_falls_back_to_deriving(monkeypatch):
         derived_models.printed("eom/single-link", lambda: derived_models.derive("single-link"))["M"]
         == "Matrix([[I1 + a1**2*m1]])"
     )
+
+
+TERM_KEYS = [key for key in KEYS if key.startswith(derived_models.TERM_KEYS)]
+
+
+def test_term_keys_hold_the_shipped_result_as_exact_terms():
+    assert TERM_KEYS, "no key holds exact terms"
+    for key in TERM_KEYS:
+        data = derived_models._shipped_data()[key]
+        assert "terms" in data, f"{key} has no terms; run python -m robocourse.exercises.derived_models"
+        assert trig_polynomials.decode(data["terms"]) == trig_polynomials.from_sympy(derived_models.shipped(key))
+
+
+def test_terms_are_read_without_importing_sympy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from robocourse.exercises import derived_models as d, trig_polynomials as tp\n"
+        f"found = [d.terms(k, None) for k in {TERM_KEYS!r}]\n"
+        "assert all(isinstance(t, (list, dict)) for t in found)\n"
+        "assert 'sympy' not in sys.modules, 'sympy was imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_terms_fall_back_to_the_derivation(monkeypatch):
+    monkeypatch.setattr(derived_models, "_shipped_data", lambda: {})
+    monkeypatch.setattr(derived_models, "_CACHE", {})
+    monkeypatch.setattr(derived_models, "_TERMS_CACHE", {})
+    q1, L1 = sp.symbols("q1 L1")
+    found = derived_models.terms("jacobian/test/1", lambda: sp.Matrix([[-L1 * sp.sin(q1)], [1]]))
+    assert trig_polynomials.matrix_text(found) == "Matrix([[-L1*sin(q1)], [1]])"
