@@ -184,7 +184,7 @@ def answer_variables(variants: Sequence[Variant]) -> list[list[tuple[str, str]]]
     >>> answer_variables([ex.variant(seed=1), ex.variant(seed=2)])
     [[('R', 'q1_R')], [('R', 'q2_R')]]
     """
-    names = [[spec.name for spec in v.answers()] for v in variants]
+    names = [[spec.name for spec in v.answers(mistakes=False)] for v in variants]
     return prefixed_names(names)
 
 
@@ -263,7 +263,8 @@ def build_notebook(
     if not variants:
         raise ValueError("a notebook needs at least one exercise variant")
     # `specs`: the variants' answers, where the caller has them already (`assign` does)
-    specs = [v.answers() for v in variants] if specs is None else [list(group) for group in specs]
+    # (a notebook shows no wrong answers: the mistakes are not evaluated)
+    specs = [v.answers(mistakes=False) for v in variants] if specs is None else [list(group) for group in specs]
     if points is not None:
         specs = [[dataclasses.replace(s, points=p) for s, p in zip(group, ps)] for group, ps in zip(specs, points)]
     variables, given_names = _notebook_names(variants, specs)
@@ -470,7 +471,7 @@ def notebook_specs(nb: Mapping) -> dict:
 def solve_notebook(nb: Mapping) -> dict:
     """The reference answers of a notebook's variants: per exercise and by notebook variable."""
     variants = notebook_variants(nb)
-    names = prefixed_names([[s.name for s in v.answers()] for v in variants])
+    names = prefixed_names([[s.name for s in v.answers(mistakes=False)] for v in variants])
     exercises, by_variable = [], {}
     for v, group in zip(variants, names):
         solution = v.solution()
@@ -493,8 +494,8 @@ def fill_notebook(nb: Mapping) -> NotebookNode:
     variants = notebook_variants(nb)
     out = _from_dict(copy.deepcopy(dict(nb)))
     cells = answer_cells(out)
-    names = prefixed_names([[s.name for s in v.answers()] for v in variants])
-    for group, specs in zip(names, (v.answers() for v in variants)):
+    names = prefixed_names([[s.name for s in v.answers(mistakes=False)] for v in variants])
+    for group, specs in zip(names, (v.answers(mistakes=False) for v in variants)):
         for (_, variable), spec in zip(group, specs):
             if variable not in cells:
                 raise NotebookError(f"the notebook has no answer cell for {variable!r}")
