@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from fractions import Fraction
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,11 +32,9 @@ import numpy as np
 from robocourse.solutions._lazy import lazy_module
 from robocourse.solutions.jacobian import (
     ROW_NAMES,
-    differentiate,
     end_effector_velocity,
     explicit_jacobian,
     joint_symbols,
-    select_rows,
     singularity_condition,
     symbolic_forward_kinematics,
     symbolic_jacobian,
@@ -44,6 +43,7 @@ from robocourse.solutions.kinematics import frames
 from robocourse.solutions.robot import Robot
 
 from . import derived_models
+from . import trig_polynomials as tp
 from .base import AnswerSpec, Exercise, Mistake, Param, Reading, Symbols, degrees_for_radians
 from .chains import (
     chain_markdown,
@@ -55,7 +55,7 @@ from .chains import (
     joint_values,
     joints_markdown,
 )
-from .formatting import latex_matrix, number_text
+from .formatting import number_text
 
 if TYPE_CHECKING:
     import sympy
@@ -78,11 +78,6 @@ def _well_conditioned(J: np.ndarray, columns: int) -> bool:
     # (a joint whose axis passes through the point would make a zero column: a dull question).
     s = np.linalg.svd(J[:3, :columns], compute_uv=False)
     return bool(s[-1] > 0.1 * s[0] and s[-1] > 0.05 and np.abs(J).max() < 5.0)
-
-
-def _matrix_string(M: sympy.MatrixBase) -> str:
-    # One line, no padding: the string is also what a filled notebook's cell shows.
-    return "Matrix(" + sympy.sstr(sympy.Matrix(M).tolist()) + ")"
 
 
 # ------------------------------------------------------------ the named arms of chapter 3 (symbolic exercises)
@@ -167,10 +162,6 @@ def _rename(M, p: Mapping):
     return M.xreplace({sympy.Symbol(k): sympy.Symbol(v) for k, v in names.items()})
 
 
-def _rate_symbols(n: int) -> tuple:
-    return tuple(sympy.symbols(f"qd1:{n + 1}"))
-
-
 def _check_symbolic_params(p: Mapping) -> None:
     arm = ARMS[p["arm"]]
     if p["lengths"] and len(p["lengths"]) != len(arm["lengths"]):
@@ -206,31 +197,22 @@ def _check_lengths(values: list) -> None:
         raise ValueError(f"lengths must be numbers in (0, 10] m, or an empty list for symbols, got {values!r}")
 
 
-def _numbers(p: Mapping) -> dict:
+def _numbers(p: Mapping) -> dict[str, Fraction]:
     """The notes' length symbols -> the params' lengths as exact rationals (empty when symbolic)."""
     names = list(ARMS[p["arm"]]["lengths"].values())
-    return {sympy.Symbol(k): sympy.Rational(repr(float(v))) for k, v in zip(names, p["lengths"])}
+    return {k: Fraction(repr(float(v))) for k, v in zip(names, p["lengths"])}
 
 
-def _symbolic_J(arm: str, lengths: tuple, link: int, rows: tuple, given: str) -> sympy.Matrix:
-    # The symbolic-length Jacobian is computed once per arm, point and rows (trigsimp is the slow
-    # step); numeric lengths are substituted afterwards.
-    return _symbolic_J_of_arm(arm, link, rows, given).xreplace(_numbers({"arm": arm, "lengths": lengths}))
+# The symbolic results are derived once per arm and point (`derived_models` ships them, as sympy
+# and as exact terms); a variant's lengths are substituted into the terms and the result printed
+# by `trig_polynomials`, so neither the answer key nor the question needs sympy.
 
 
-@functools.lru_cache(maxsize=256)
-def _symbolic_J_of_arm(arm: str, link: int, rows: tuple, given: str) -> sympy.Matrix:
-    p = {"arm": arm, "lengths": []}
-    robot = _arm_robot(p)
-    if given == "position":
-        J = differentiate(_position_vector_of_arm(arm, link, rows), joint_symbols(robot.n))
-    else:
-        J = select_rows(_full_jacobian_of_arm(arm, link), rows)
-    return J
-
-
-def _full_jacobian_of_arm(arm: str, link: int) -> sympy.Matrix:
-    return derived_models.get(f"jacobian/{arm}/{link}", functools.partial(_derive_full_jacobian, arm, link))
+def _full_jacobian(arm: str, link: int) -> tp.Matrix:
+    """The 6 x n Jacobian of the end of `link`, lengths as the notes' symbols."""
+    found = derived_models.terms(f"jacobian/{arm}/{link}", functools.partial(_derive_full_jacobian, arm, link))
+    assert isinstance(found, list)
+    return found
 
 
 def _derive_full_jacobian(arm: str, link: int) -> sympy.Matrix:
@@ -238,22 +220,17 @@ def _derive_full_jacobian(arm: str, link: int) -> sympy.Matrix:
     return _rename(symbolic_jacobian(_arm_robot(p), link=link, symbolic_lengths=True, method="explicit"), p)
 
 
-def _position_vector(arm: str, lengths: tuple, link: int, rows: tuple) -> sympy.Matrix:
-    """The coordinates the question gives for direct differentiation: position of the point, and α if asked."""
-    return _position_vector_of_arm(arm, link, rows).xreplace(_numbers({"arm": arm, "lengths": lengths}))
-
-
-@functools.lru_cache(maxsize=256)
-def _position_vector_of_arm(arm: str, link: int, rows: tuple) -> sympy.Matrix:
-    p = {"arm": arm, "lengths": []}
-    robot = _arm_robot(p)
-    origin = derived_models.get(f"point/{arm}/{link}", functools.partial(_derive_point, arm, link))
-    values = {"vx": origin[0], "vy": origin[1], "vz": origin[2]}
+def _coordinates(arm: str, link: int, rows: tuple) -> list[tp.Polynomial]:
+    """The coordinates the question gives for direct differentiation: position of the point, and α if asked
+    (lengths as the notes' symbols)."""
+    origin = derived_models.terms(f"point/{arm}/{link}", functools.partial(_derive_point, arm, link))
+    assert isinstance(origin, list)
+    values = {"vx": origin[0][0], "vy": origin[1][0], "vz": origin[2][0]}
     if ARMS[arm]["angle"]:
         # the planar angle counts only the revolute joints up to the point's link
-        q = joint_symbols(robot.n)
-        values["wz"] = sum(q[i] for i in range(link) if robot.links[i].revolute)
-    return _rename(sympy.Matrix([values[r] for r in rows]), p)
+        joints = ARMS[arm]["rows"][:link]
+        values["wz"] = tp.add(*(tp.atom(f"q{i}") for i, row in enumerate(joints, 1) if row[0] == "revolute"))
+    return [tp.rename(values[r], ARMS[arm]["lengths"]) for r in rows]
 
 
 def _derive_point(arm: str, link: int) -> sympy.Matrix:
@@ -264,17 +241,44 @@ def _derive_point(arm: str, link: int) -> sympy.Matrix:
     return sympy.Matrix(T[:3, 3])
 
 
-def _J(p: Mapping) -> sympy.Matrix:
-    return _symbolic_J(p["arm"], tuple(p["lengths"]), p["link"], tuple(p["rows"]), p["given"])
+def _position_vector(p: Mapping) -> list[tp.Polynomial]:
+    """The coordinates of the question, with the variant's lengths."""
+    numbers = _numbers(p)
+    return [tp.substitute(f, numbers) for f in _coordinates(p["arm"], p["link"], tuple(p["rows"]))]
 
 
-def _J_at(p: Mapping, link: int) -> sympy.Matrix:
-    return _symbolic_J(p["arm"], tuple(p["lengths"]), link, tuple(p["rows"]), "dh")
+def _jacobian(p: Mapping, link: int, given: str) -> tp.Matrix:
+    """The rows `p["rows"]` of the Jacobian of the end of `link`, by direct differentiation of the
+    coordinates (given "position") or from the DH table (given "dh"), with the variant's lengths."""
+    arm = p["arm"]
+    n = len(ARMS[arm]["rows"])
+    if given == "position":
+        coordinates = _coordinates(arm, link, tuple(p["rows"]))
+        J = [[tp.differentiate(f, f"q{j}") for j in range(1, n + 1)] for f in coordinates]
+    else:
+        full = _full_jacobian(arm, link)
+        J = [full[ROW_NAMES.index(r)] for r in p["rows"]]
+    numbers = _numbers(p)
+    return [[tp.substitute(x, numbers) for x in row] for row in J]
 
 
-def _velocity(p: Mapping, link: int) -> sympy.Matrix:
-    n = len(ARMS[p["arm"]]["rows"])
-    return sympy.expand(_J_at(p, link) * sympy.Matrix(_rate_symbols(n)))
+def _J(p: Mapping) -> tp.Matrix:
+    return _jacobian(p, p["link"], p["given"])
+
+
+def _J_at(p: Mapping, link: int) -> tp.Matrix:
+    return _jacobian(p, link, "dh")
+
+
+def _velocity(p: Mapping, link: int) -> tp.Matrix:
+    """J q̇ of the end of `link`, multiplied out (a column)."""
+    return [[tp.add(*(tp.multiply(x, tp.atom(f"qd{j}")) for j, x in enumerate(row, 1)))] for row in _J_at(p, link)]
+
+
+def _jacobian_text(J: tp.Matrix) -> str:
+    # One line, no padding: the string is also what a filled notebook's cell shows; a factor common
+    # to an entry's terms is taken out, as a simplified Jacobian reads.
+    return tp.matrix_text(J, factor=True)
 
 
 def _draw_symbolic(rng: np.random.Generator) -> dict:
@@ -315,11 +319,11 @@ def _symbolic_question(p: Mapping) -> str:
         length_text = f"Keep the lengths as the symbols {lengths}." if lengths else ""
     text = [f"The robot is {arm['text']}. {length_text}", ""]
     if p["given"] == "position":
-        f = _position_vector(p["arm"], tuple(p["lengths"]), p["link"], tuple(p["rows"]))
+        f = _position_vector(p)
         names = {"vx": "x", "vy": "y", "vz": "z", "wz": "\\alpha"}
         text += [
             f"The coordinates of {_point_text(p, p['link'])} are "
-            f"$[{', '.join(names[r] for r in p['rows'])}]^T = {latex_matrix(sympy.Matrix(f))}$"
+            f"$[{', '.join(names[r] for r in p['rows'])}]^T = {tp.latex_matrix([[x] for x in f], factor=True)}$"
             + (" ($\\alpha$ its orientation angle in the plane)." if "wz" in p["rows"] else "."),
             "",
             "By direct differentiation (notes eq. 3.5) find the Jacobian $J(q)$ with "
@@ -395,7 +399,7 @@ def _symbolic_answers(p: Mapping) -> list[AnswerSpec]:
         AnswerSpec(
             "J",
             "symbolic",
-            _matrix_string(_J(p)),
+            _jacobian_text(_J(p)),
             points=2,
             options={"symbols": _symbols_of(p), "domain": [0.2, 1.3]},
             describe=f"{len(p['rows'])}x{len(ARMS[p['arm']]['rows'])} sympy Matrix of the given symbols",
@@ -403,7 +407,7 @@ def _symbolic_answers(p: Mapping) -> list[AnswerSpec]:
         AnswerSpec(
             "v",
             "symbolic",
-            _matrix_string(_velocity(p, p["velocity_link"])),
+            tp.matrix_text(_velocity(p, p["velocity_link"])),
             points=1,
             options={"symbols": _symbols_of(p, rates=True), "domain": [0.2, 1.3]},
             describe=f"{len(p['rows'])}x1 sympy Matrix of the joint variables, rates and lengths",
@@ -430,18 +434,15 @@ def _printed_erratum(p: Mapping, ref):
 
 
 def _reversed_columns(p: Mapping, ref):
-    return _matrix_string(
-        sympy.Matrix(sympy.sympify(ref, locals={s: sympy.Symbol(s) for s in _symbols_of(p)}))[:, ::-1]
-    )
+    return _jacobian_text([row[::-1] for row in _J(p)])
 
 
 def _velocity_at_end_effector(p: Mapping, ref):
-    return _matrix_string(_velocity(p, len(ARMS[p["arm"]]["rows"])))
+    return tp.matrix_text(_velocity(p, len(ARMS[p["arm"]]["rows"])))
 
 
 def _jacobian_at_end_effector(p: Mapping, ref):
-    n = len(ARMS[p["arm"]]["rows"])
-    return _matrix_string(_symbolic_J(p["arm"], tuple(p["lengths"]), n, tuple(p["rows"]), "dh"))
+    return _jacobian_text(_J_at(p, len(ARMS[p["arm"]]["rows"])))
 
 
 def _symbolic_steps(p: Mapping) -> list[str]:
@@ -467,7 +468,7 @@ def _symbolic_steps(p: Mapping) -> list[str]:
         f"v = J' q̇ with J' the same rows of the Jacobian of {_point_text(p, p['velocity_link'])}"
         f"{'' if p['velocity_link'] == p['link'] else ' (not the point of J)'}."
     )
-    steps.append("J = " + _matrix_string(_J(p)))
+    steps.append("J = " + _jacobian_text(_J(p)))
     return steps
 
 
@@ -797,9 +798,11 @@ JACOBIAN_VELOCITY = Exercise(
 _SINGULAR_ARMS = ("planar-2r", "elbow")
 
 
-def _condition(arm: str) -> sympy.Expr:
+def _condition(arm: str) -> tp.Polynomial:
     """det of the square position Jacobian with symbolic lengths (shipped: the symbolic determinant is slow)."""
-    return derived_models.get(f"singularity/{arm}", functools.partial(_derive_condition, arm))
+    found = derived_models.terms(f"singularity/{arm}", functools.partial(_derive_condition, arm))
+    assert isinstance(found, dict)
+    return found
 
 
 def _derive_condition(arm: str) -> sympy.Expr:
@@ -809,13 +812,14 @@ def _derive_condition(arm: str) -> sympy.Expr:
     return _rename(condition, p)
 
 
-def _determinant(p: Mapping) -> sympy.Expr:
-    return sympy.expand(_condition(p["arm"]).xreplace(_numbers(p)))
+def _determinant(p: Mapping) -> tp.Polynomial:
+    """det J with the variant's lengths, multiplied out."""
+    return tp.substitute(_condition(p["arm"]), _numbers(p))
 
 
-def _roots_between(expression: sympy.Expr, variable: sympy.Symbol, low: float, high: float) -> list[float]:
-    """The simple roots of a one-variable expression in (low, high), by sign changes and bisection."""
-    f = sympy.lambdify(variable, expression, modules="numpy")
+def _roots_between(f: Callable, low: float, high: float) -> list[float]:
+    """The simple roots in (low, high) of a function of one variable (numpy in, numpy out), by sign
+    changes on a grid of 2001 points and bisection."""
     x = np.linspace(low, high, 2001)[1:-1]
     y = np.asarray(f(x), dtype=float) * np.ones_like(x)
     roots = []
@@ -832,14 +836,19 @@ def _roots_between(expression: sympy.Expr, variable: sympy.Symbol, low: float, h
     return roots
 
 
+def _singular_function(p: Mapping, det: Callable[[Mapping], object]) -> tuple[Callable, float, float]:
+    """det J along the joint the question asks about (the others fixed), and the interval it asks for;
+    `det(values)` evaluates det J at joint values by name."""
+    if p["arm"] == "planar-2r":
+        return (lambda x: det({"q1": 0.0, "q2": x})), math.pi / 2, 3 * math.pi / 2
+    q2 = math.radians(p["q2"])
+    return (lambda x: det({"q1": 0.0, "q2": q2, "q3": x})), 0.0, math.pi
+
+
 def _singular_value(p: Mapping) -> float:
     """The singular joint value the question asks for, in degrees: a root of det J along one joint."""
-    q = joint_symbols(3 if p["arm"] == "elbow" else 2)
-    det = _determinant(p)
-    if p["arm"] == "planar-2r":
-        roots = _roots_between(det.subs(q[0], 0), q[1], math.pi / 2, 3 * math.pi / 2)
-    else:
-        roots = _roots_between(det.subs({q[0]: 0, q[1]: math.radians(p["q2"])}), q[2], 0.0, math.pi)
+    determinant = _determinant(p)
+    roots = _roots_between(*_singular_function(p, functools.partial(tp.evaluate, determinant)))
     if len(roots) != 1:
         raise ValueError(f"expected one singular value in the asked range, found {len(roots)}")
     return math.degrees(roots[0])
@@ -918,7 +927,7 @@ def _singular_answers(p: Mapping) -> list[AnswerSpec]:
         AnswerSpec(
             "detJ",
             "symbolic",
-            sympy.sstr(_determinant(p)),
+            tp.text(_determinant(p)),
             points=2,
             options={"symbols": symbols, "domain": [-3.0, 3.0]},
             describe="a sympy expression of the joint variables (m^2 or m^3)",
@@ -937,7 +946,7 @@ def _singular_answers(p: Mapping) -> list[AnswerSpec]:
 def _singular_steps(p: Mapping) -> list[str]:
     steps = [
         "Write the position Jacobian (direct differentiation of the end-effector position) and take its "
-        "determinant: " + sympy.sstr(sympy.factor(_determinant(p))) + "."
+        "determinant: " + sympy.sstr(sympy.factor(sympy.sympify(tp.text(_determinant(p))))) + "."
     ]
     if p["arm"] == "planar-2r":
         steps.append("det J = L1 L2 sin q2 vanishes where sin q2 = 0: the arm outstretched or folded back.")
