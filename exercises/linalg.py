@@ -1,7 +1,8 @@
 """Exercise generator for matrix inversion by the adjugate (notes Appendix A, Example A.1).
 
 The student finds the determinant, one cofactor and the exact inverse of a small integer
-matrix; the references are the exact rationals of `robocourse.solutions.linalg`.
+matrix; the references are the exact rationals of `robocourse.solutions.linalg` (its `fractions`
+path: no sympy).
 
 >>> v = ADJUGATE_INVERSE.variant(ref="example-A.1")
 >>> v.solution()["det"], v.solution()["cofactor"]
@@ -50,7 +51,7 @@ def _draw(rng: np.random.Generator) -> dict:
         # small nonzero determinant (readable fractions), not symmetric (a transpose must show)
         if det == 0 or abs(det) > 12 or np.array_equal(A, A.T) or (abs(det) == 1 and n > 2):
             continue
-        C = np.array(_parts(A.tolist())[1].tolist(), dtype=int)
+        C = np.array(_parts(A.tolist())[1], dtype=int)
         # a cofactor whose sign (-1)^(i+j) matters and that is not zero
         choices = [(i, j) for i in range(n) for j in range(n) if (i + j) % 2 == 1 and C[i, j] != 0]
         if not choices:
@@ -77,21 +78,25 @@ def _question(p: Mapping) -> str:
 def _exact(key: tuple) -> tuple:
     """(Det, cofactor matrix, adjugate, inverse) of a matrix given as a tuple of rows.
 
-    Cached: sympy is slow, and variants repeat.
+    Exact rationals (`fractions.Fraction`, rows of lists), without sympy; cached, as variants repeat.
     """
     A = [list(row) for row in key]
-    det = linalg.determinant(A)
+    det = linalg.rational_determinant(A)
     if det == 0:
         return det, None, None, None
-    return det, linalg.cofactor_matrix(A), linalg.adjugate(A), linalg.adjugate_inverse(A)
+    return det, linalg.rational_cofactor_matrix(A), linalg.rational_adjugate(A), linalg.rational_inverse(A)
 
 
 def _parts(A) -> tuple:
     return _exact(tuple(tuple(int(x) for x in row) for row in A))
 
 
+def _floats(M: list) -> np.ndarray:
+    return np.array([[float(x) for x in row] for row in M], dtype=float)
+
+
 def _inverse(A) -> np.ndarray:
-    return np.array(_parts(A)[3].tolist(), dtype=float)
+    return _floats(_parts(A)[3])
 
 
 def _answers(p: Mapping) -> list[AnswerSpec]:
@@ -99,7 +104,7 @@ def _answers(p: Mapping) -> list[AnswerSpec]:
     n = len(p["A"])
     return [
         AnswerSpec("det", "integer", int(_parts(p["A"])[0]), points=1, describe="a whole number"),
-        AnswerSpec("cofactor", "integer", int(_parts(p["A"])[1][i, j]), points=1, describe="a whole number"),
+        AnswerSpec("cofactor", "integer", int(_parts(p["A"])[1][i][j]), points=1, describe="a whole number"),
         AnswerSpec(
             "Ainv",
             "matrix",
@@ -109,22 +114,23 @@ def _answers(p: Mapping) -> list[AnswerSpec]:
             describe=f"{n}x{n} numpy array, exact values",
             depends_on=("det",),
             # Adj(A) / Det(A) with the student's determinant (a zero one divides by nothing: no carry).
-            carried=lambda p, det: np.array(_parts(p["A"])[2].tolist(), dtype=float) / det,
+            carried=lambda p, det: _floats(_parts(p["A"])[2]) / det,
         ),
     ]
 
 
 def _steps(p: Mapping) -> list[str]:
     A = p["A"]
-    C = linalg.cofactor_matrix(A).tolist()
-    adj = linalg.adjugate(A).tolist()
+    det, C, adj, inverse = _parts(A)
     i, j = p["row"], p["column"]
+    M = linalg.rational_minor(A, i - 1, j - 1)
     return [
-        f"Expand along the first column: Det(A) = {linalg.determinant(A)}.",
-        f"Minor $M_{{{i}{j}}}$ = {linalg.minor(A, i - 1, j - 1).tolist()}, its determinant "
-        f"{linalg.determinant(linalg.minor(A, i - 1, j - 1))}, times $(-1)^{{{i}+{j}}}$: cofactor {C[i - 1][j - 1]}.",
-        f"All cofactors: {C}; the adjugate is their transpose: Adj(A) = {adj}.",
-        f"$A^{{-1}}$ = Adj(A)/Det(A) = {linalg.adjugate_inverse(A).tolist()}; check $A A^{{-1}} = I$.",
+        f"Expand along the first column: Det(A) = {det}.",
+        f"Minor $M_{{{i}{j}}}$ = {linalg.rational_text(M)}, its determinant "
+        f"{linalg.rational_determinant(M)}, times $(-1)^{{{i}+{j}}}$: cofactor {C[i - 1][j - 1]}.",
+        f"All cofactors: {linalg.rational_text(C)}; "
+        f"the adjugate is their transpose: Adj(A) = {linalg.rational_text(adj)}.",
+        f"$A^{{-1}}$ = Adj(A)/Det(A) = {linalg.rational_text(inverse)}; check $A A^{{-1}} = I$.",
     ]
 
 
@@ -148,19 +154,21 @@ ADJUGATE_INVERSE = Exercise(
         Mistake(
             "cofactors-not-transposed",
             "Ainv",
-            lambda p, ref: np.array(_parts(p["A"])[1].tolist(), float) / float(_parts(p["A"])[0]),
+            lambda p, ref: _floats(_parts(p["A"])[1]) / float(_parts(p["A"])[0]),
             "you divided the matrix of cofactors by the determinant; the adjugate is its transpose",
         ),
         Mistake(
             "not-divided-by-determinant",
             "Ainv",
-            lambda p, ref: np.array(_parts(p["A"])[2].tolist(), float),
+            lambda p, ref: _floats(_parts(p["A"])[2]),
             "that is the adjugate Adj(A); the inverse divides it by Det(A)",
         ),
         Mistake(
             "minor-without-sign",
             "cofactor",
-            lambda p, ref: int(linalg.determinant(linalg.minor(p["A"], p["row"] - 1, p["column"] - 1))),
+            lambda p, ref: int(
+                linalg.rational_determinant(linalg.rational_minor(p["A"], p["row"] - 1, p["column"] - 1))
+            ),
             "that is the minor's determinant; the cofactor also carries the sign (-1)^(i+j)",
         ),
         Mistake(

@@ -5,6 +5,11 @@ Entries are converted to sympy numbers first, so integer, `fractions.Fraction` a
 inverse), and symbolic entries give a symbolic one.  Floats stay floats.  The determinant
 is the cofactor (Laplace) expansion the notes use, which costs O(N!) operations: it is
 meant for the small matrices of hand calculations, not for numerical work.
+
+The same steps for integer and `fractions.Fraction` matrices alone, on nested lists of
+`Fraction` and without sympy (importing it costs more than a whole exercise), are
+`rational_matrix`, `rational_minor`, `rational_determinant`, `rational_cofactor_matrix`,
+`rational_adjugate` and `rational_inverse`.
 """
 
 from __future__ import annotations
@@ -29,7 +34,18 @@ __all__ = [
     "cofactor_matrix",
     "adjugate",
     "adjugate_inverse",
+    "RationalMatrix",
+    "rational_matrix",
+    "rational_text",
+    "rational_minor",
+    "rational_determinant",
+    "rational_cofactor_matrix",
+    "rational_adjugate",
+    "rational_inverse",
 ]
+
+# A square matrix of exact rationals, as a list of rows.
+RationalMatrix = list[list[Fraction]]
 
 
 MAX_SIZE = 8  # cofactor expansion of a dense 8 x 8 matrix already takes seconds in sympy
@@ -171,3 +187,127 @@ def adjugate_inverse(A: object) -> sp.ImmutableMatrix:
     if det.free_symbols:
         inverse = inverse.applyfunc(sp.simplify)
     return sp.ImmutableMatrix(inverse)
+
+
+# --- the same with the standard library's exact rationals (no sympy) ------------------------
+
+
+def rational_matrix(A: object) -> RationalMatrix:
+    """A square matrix of integers and Fractions as rows of `Fraction`s (a copy).
+
+    >>> rational_matrix([[1, Fraction(1, 2)], [0, 2]])
+    [[Fraction(1, 1), Fraction(1, 2)], [Fraction(0, 1), Fraction(2, 1)]]
+    >>> rational_matrix([[1, 0.5], [0, 2]])
+    Traceback (most recent call last):
+    ...
+    ValueError: entries must be integers or fractions.Fraction for an exact rational result, got 0.5
+    """
+    try:  # numpy arrays, nested lists and tuples
+        nested: Any = A.tolist() if hasattr(A, "tolist") else A
+        rows = [list(row) for row in nested]
+    except TypeError:
+        raise ValueError(f"matrix must be a nested sequence of numbers, got {A!r}") from None
+    n = len(rows)
+    if n == 0 or any(len(row) != n for row in rows):
+        raise ValueError(f"matrix must be square (N x N), got shape {(n, len(rows[0]) if n else 0)}")
+    if n > MAX_SIZE:
+        raise ValueError(f"a {n} x {n} matrix is beyond the {MAX_SIZE} x {MAX_SIZE} that cofactor expansion handles")
+    out: RationalMatrix = []
+    for row in rows:
+        converted = []
+        for value in row:
+            if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
+                raise ValueError(
+                    f"entries must be integers or fractions.Fraction for an exact rational result, got {value!r}"
+                )
+            converted.append(Fraction(value))
+        out.append(converted)
+    return out
+
+
+def rational_text(A: RationalMatrix) -> str:
+    """The rows as one line with entries as fractions, as sympy prints a matrix's `tolist()`.
+
+    >>> rational_text([[Fraction(1), Fraction(-3, 5)], [Fraction(0), Fraction(2, 5)]])
+    '[[1, -3/5], [0, 2/5]]'
+    """
+    return "[" + ", ".join("[" + ", ".join(str(x) for x in row) + "]" for row in A) + "]"
+
+
+def rational_minor(A: object, i: int, j: int) -> RationalMatrix:
+    """M_ij of an integer or rational matrix (0-based indices), as `minor` without sympy.
+
+    >>> [[int(x) for x in row] for row in rational_minor([[1, 2, 1], [0, 3, 1], [0, 1, 2]], 0, 0)]
+    [[3, 1], [1, 2]]
+    """
+    M = rational_matrix(A)
+    n = len(M)
+    if not (0 <= i < n and 0 <= j < n):
+        raise ValueError(f"minor index ({i}, {j}) is outside a {n} x {n} matrix")
+    return [[x for c, x in enumerate(row) if c != j] for r, row in enumerate(M) if r != i]
+
+
+def _rational_laplace(A: RationalMatrix) -> Fraction:
+    n = len(A)
+    if n == 1:
+        return A[0][0]
+    if n == 2:
+        return A[0][0] * A[1][1] - A[0][1] * A[1][0]
+    total = Fraction(0)
+    for i in range(n):  # along the first column, as `determinant`
+        if A[i][0] != 0:
+            sub = [row[1:] for r, row in enumerate(A) if r != i]
+            total += (-1) ** i * A[i][0] * _rational_laplace(sub)
+    return total
+
+
+def rational_determinant(A: object) -> Fraction:
+    """Det(A) of an integer or rational matrix by cofactor expansion, exactly (no sympy).
+
+    >>> rational_determinant([[1, 2, 1], [0, 3, 1], [0, 1, 2]])
+    Fraction(5, 1)
+    """
+    return _rational_laplace(rational_matrix(A))
+
+
+def rational_cofactor_matrix(A: object) -> RationalMatrix:
+    """The cofactors C_ij = (-1)^(i+j) Det(M_ij) of an integer or rational matrix (no sympy).
+
+    >>> [[int(x) for x in row] for row in rational_cofactor_matrix([[1, 2, 1], [0, 3, 1], [0, 1, 2]])]
+    [[5, 0, 0], [-3, 2, -1], [-1, -1, 3]]
+    """
+    M = rational_matrix(A)
+    n = len(M)
+    if n == 1:
+        return [[Fraction(1)]]
+    return [[(-1) ** (i + j) * _rational_laplace(rational_minor(M, i, j)) for j in range(n)] for i in range(n)]
+
+
+def rational_adjugate(A: object) -> RationalMatrix:
+    """Adj(A), the transpose of the cofactor matrix, of an integer or rational matrix (no sympy).
+
+    >>> [[int(x) for x in row] for row in rational_adjugate([[1, 2, 1], [0, 3, 1], [0, 1, 2]])]
+    [[5, -3, -1], [0, 2, -1], [0, -1, 3]]
+    """
+    C = rational_cofactor_matrix(A)
+    return [list(column) for column in zip(*C)]
+
+
+def rational_inverse(A: object) -> RationalMatrix:
+    """A^-1 = Adj(A) / Det(A) of an integer or rational matrix, exactly (no sympy).
+
+    >>> [[str(x) for x in row] for row in rational_inverse([[1, 2, 1], [0, 3, 1], [0, 1, 2]])]
+    [['1', '-3/5', '-1/5'], ['0', '2/5', '-1/5'], ['0', '-1/5', '3/5']]
+    >>> rational_inverse([[1, 2], [2, 4]])
+    Traceback (most recent call last):
+    ...
+    robocourse.solutions.linalg.SingularMatrixError: matrix [[1, 2], [2, 4]] is singular (Det = 0), so it has no
+    inverse (notes Appendix A)
+    """
+    M = rational_matrix(A)
+    det = _rational_laplace(M)
+    if det == 0:
+        raise SingularMatrixError(
+            f"matrix {rational_text(M)} is singular (Det = 0), so it has no inverse (notes Appendix A)"
+        )
+    return [[x / det for x in row] for row in rational_adjugate(M)]
