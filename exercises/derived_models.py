@@ -15,6 +15,14 @@ motion, each field's).  `printed(key, derive)` returns that text without importi
 (0.3 CPU-s on its own), for a `solve` or `new-exercise` whose answer key or question only
 shows the derivation; where the file lacks it, the result is derived and printed now.
 
+Each equations-of-motion record also holds its numeric form: the matrices printed as
+plain Python source in `math` only, with a fixed order of arguments
+(`robocourse.solutions.lagrange.numeric_source`).  `numeric(key, derive)` compiles it into
+a `robocourse.solutions.numeric_eom.NumericEOM` without importing sympy, for the exercises
+that evaluate or simulate the equations (`numeric_equations_of_motion(system)`); where the
+record lacks it, the equations are derived (or read) and printed now, with sympy.  The
+source is this package's own file, written by the build step below, never anyone's input.
+
 The keys and their derivations are listed by `derivations()` (this module's equations of
 motion, `robocourse.exercises.jacobians.shipped_derivations()`, the coordinate determinants
 of `robocourse.exercises.lagrange.shipped_derivations()` and the generalised inputs of
@@ -30,8 +38,23 @@ import json
 from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-__all__ = ["SYSTEMS", "derivations", "equations_of_motion", "derive", "get", "printed", "shipped", "write_shipped"]
+if TYPE_CHECKING:
+    from robocourse.solutions.numeric_eom import NumericEOM
+
+__all__ = [
+    "SYSTEMS",
+    "derivations",
+    "equations_of_motion",
+    "numeric_equations_of_motion",
+    "derive",
+    "get",
+    "numeric",
+    "printed",
+    "shipped",
+    "write_shipped",
+]
 
 _FILE = Path(__file__).with_name("derived_models.json")
 _FORMAT = 2
@@ -61,10 +84,11 @@ _DERIVE_EOM = {system: functools.partial(derive, system) for system in SYSTEMS}
 def _encode(value) -> dict:
     import sympy as sp
 
-    from robocourse.solutions.lagrange import EquationsOfMotion
+    from robocourse.solutions.lagrange import EquationsOfMotion, numeric_source
 
     if isinstance(value, EquationsOfMotion):
         return {
+            "numeric": numeric_source(value),
             "eom": {
                 f.name: getattr(value, f.name)
                 if isinstance(getattr(value, f.name), str)
@@ -139,6 +163,25 @@ def printed(key: str, derive: Callable) -> str | dict[str, str]:
     return text if text is not None else _print(get(key, derive))
 
 
+_NUMERIC_CACHE: dict[str, NumericEOM] = {}
+
+
+def numeric(key: str, derive: Callable) -> NumericEOM:
+    """The equations of motion under `key` compiled to plain Python functions (a `NumericEOM`):
+    from the record's shipped source without importing sympy, else printed now from `get(key, derive)`."""
+    if key not in _NUMERIC_CACHE:
+        from robocourse.solutions.numeric_eom import NumericEOM
+
+        data = _shipped_data().get(key)
+        record = None if data is None else data.get("numeric")
+        if record is None:
+            from robocourse.solutions.lagrange import numeric_source
+
+            record = numeric_source(get(key, derive))
+        _NUMERIC_CACHE[key] = NumericEOM.from_record(record)
+    return _NUMERIC_CACHE[key]
+
+
 def get(key: str, derive: Callable):
     """The result under `key`: shipped if the file holds it, else `derive()`; kept for the process."""
     if key not in _CACHE:
@@ -156,6 +199,18 @@ def equations_of_motion(system: str):
     if system not in SYSTEMS:
         raise ValueError(f"unknown system {system!r}; known: {', '.join(SYSTEMS)}")
     return get(f"eom/{system}", _DERIVE_EOM[system])
+
+
+def numeric_equations_of_motion(system: str) -> NumericEOM:
+    """The equations of motion of `system` as compiled numeric functions, without sympy where shipped.
+
+    >>> eom = numeric_equations_of_motion("single-link")
+    >>> eom.parameters, eom.terms({"m1": 1.0, "a1": 0.5, "I1": 0.01, "c1": 0.5, "g": 9.81}).M([0.0])
+    (('I1', 'a1', 'c1', 'g', 'm1'), array([[0.26]]))
+    """
+    if system not in SYSTEMS:
+        raise ValueError(f"unknown system {system!r}; known: {', '.join(SYSTEMS)}")
+    return numeric(f"eom/{system}", _DERIVE_EOM[system])
 
 
 def derivations() -> dict[str, Callable]:

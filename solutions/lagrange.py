@@ -27,6 +27,9 @@ from ._types import ArrayLike, FloatArray
 # has no solution at that state).
 from .dynamics import SingularMassMatrixError
 
+# the numeric side (no sympy): the terms' callables, q̈ = M⁻¹ rhs, the chapter's data
+from .numeric_eom import EXAMPLE_11_1, TABLE_11_1, Inputs, NumericEOM, NumericTerms, StateFunction, solve_accelerations
+
 __all__ = [
     "SingularMassMatrixError",
     "EquationsOfMotion",
@@ -44,6 +47,8 @@ __all__ = [
     "state_space_symbolic",
     "NumericTerms",
     "numeric_terms",
+    "numeric_source",
+    "compiled",
     "solve_accelerations",
     "state_space_function",
     "energy_function",
@@ -58,10 +63,6 @@ __all__ = [
 Parameters: TypeAlias = Mapping[sp.Symbol | str, sp.Expr | float]
 # A solution of equations in the coordinates: coordinate -> its value.
 Solution: TypeAlias = dict[sp.Symbol, sp.Expr]
-# ẋ = f(t, x) of eq. 11.3, as `scipy.integrate.solve_ivp` calls it.
-StateFunction: TypeAlias = Callable[[float, ArrayLike], FloatArray]
-# The inputs u of an EOM: None (zero), fixed values, or u(t, x).
-Inputs: TypeAlias = ArrayLike | Callable[[float, FloatArray], ArrayLike] | None
 
 
 def coordinates(names: str | Sequence[str]) -> tuple[tuple[sp.Symbol, ...], ...]:
@@ -425,20 +426,6 @@ def _parameter_values(eom: EquationsOfMotion, parameters: Parameters | None) -> 
     return values
 
 
-@dataclass(frozen=True)
-class NumericTerms:
-    """numpy callables M(q), C(q, qd), G(q), Q(q, qd, u) and energy(q, qd) of one EOM."""
-
-    M: Callable[[ArrayLike], FloatArray]
-    C: Callable[[ArrayLike, ArrayLike], FloatArray]
-    G: Callable[[ArrayLike], FloatArray]
-    Q: Callable[[ArrayLike, ArrayLike, ArrayLike], FloatArray]
-    kinetic: Callable[[ArrayLike, ArrayLike], FloatArray]
-    potential: Callable[[ArrayLike], FloatArray]
-    n: int
-    n_inputs: int
-
-
 def numeric_terms(eom: EquationsOfMotion, parameters: Parameters | None = None) -> NumericTerms:
     """Lambdify M, C, G, Q and the energies with the parameters substituted.
 
@@ -476,30 +463,83 @@ def numeric_terms(eom: EquationsOfMotion, parameters: Parameters | None = None) 
     )
 
 
-def solve_accelerations(M: ArrayLike, rhs: FloatArray, q: FloatArray, qd: FloatArray) -> FloatArray:
-    """q̈ = M⁻¹ rhs, or a `SingularMassMatrixError` naming the state where M cannot be inverted."""
-    M = np.asarray(M, dtype=float)
-    if not np.all(np.isfinite(M)) or not np.all(np.isfinite(rhs)):
-        raise SingularMassMatrixError(
-            f"the equations of motion are undefined (division by zero) at q = {np.round(q, 6).tolist()}, "
-            f"qd = {np.round(qd, 6).tolist()}: a singular configuration (notes section 11.3)"
-        )
-    # For a positive definite M, det M <= Π M_ii (Hadamard), with equality for a diagonal M;
-    # a ratio near rounding level means M q̈ = rhs has no reliable solution.
-    det = np.linalg.det(M)
-    state = f"q = {np.round(q, 6).tolist()}, qd = {np.round(qd, 6).tolist()}"
-    if det < 0 or np.any(np.diag(M) < 0):
-        # a kinetic energy that is not positive: the state has crossed a singularity into
-        # values the chosen coordinates do not describe (Example 11.2 past y1 = ±a1)
-        raise SingularMassMatrixError(
-            f"mass matrix M(q) is not positive definite at {state} (det M = {det:.3g}): "
-            "the state is past a singular configuration of these coordinates (notes section 11.3)"
-        )
-    if not det > 1e-12 * np.prod(np.maximum(np.abs(np.diag(M)), np.finfo(float).tiny)):
-        raise SingularMassMatrixError(
-            f"mass matrix M(q) is singular at {state} (det M = {det:.3g}): no forward dynamics there (notes eq. 11.3)"
-        )
-    return np.linalg.solve(M, rhs)
+def numeric_source(eom: EquationsOfMotion) -> dict[str, str | list[str]]:
+    """The equations of motion as Python source in `math` only, with the names of its arguments.
+
+    The source defines M(q, p), C(q, qd, p), G(q, p), Q(q, qd, u, p), K(q, qd, p), P(q, p)
+    and forward(q, qd, u, p) (M row by row, and Q - C - G: what q̈ = M⁻¹(Q - C - G) needs),
+    each taking sequences of floats in the order of the returned names ``q``, ``qd``,
+    ``inputs`` and ``parameters``; common subexpressions are computed once.
+    `NumericEOM.from_record` compiles it without sympy (`robocourse.exercises.derived_models`
+    ships it for the chapter's systems).
+
+    >>> record = numeric_source(single_link_eom())
+    >>> record["q"], record["parameters"]
+    (['theta1'], ['I1', 'a1', 'c1', 'g', 'm1'])
+    >>> NumericEOM.from_record(record).terms(EXAMPLE_11_1).G([0.0])
+    array([4.905])
+    """
+    from sympy.printing.pycode import PythonCodePrinter
+
+    printer = PythonCodePrinter({"fully_qualified_modules": True})
+    names = {
+        "q": [s.name for s in eom.q],
+        "qd": [s.name for s in eom.qd],
+        "inputs": [s.name for s in eom.inputs],
+        "parameters": [s.name for s in eom.parameters],
+    }
+    every = [n for group in names.values() for n in group]
+    bad = [n for n in every if not n.isidentifier() or n.startswith("_") or n == "math"]
+    if bad or len(set(every)) != len(every):
+        raise ValueError(f"symbol names {bad or every} cannot all be Python argument names")
+    arguments = {"q": "q", "qd": "qd", "u": "inputs", "p": "parameters"}
+
+    def function(name: str, args: tuple[str, ...], outputs: list[sp.Expr], form: str) -> list[str]:
+        lines = [f"def {name}({', '.join(args)}):"]
+        for arg in args:
+            if names[arguments[arg]]:
+                lines.append(f"    {', '.join(names[arguments[arg]])}, = {arg}")
+        for s in outputs:  # a power with a fractional exponent would give complex numbers for a negative base
+            for power in sp.sympify(s).atoms(sp.Pow):
+                if not power.exp.is_integer and abs(power.exp) != sp.Rational(1, 2):
+                    raise ValueError(f"{power} in {name} has no real-valued plain Python form")
+        replacements, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("_cse"), optimizations="basic")
+        lines += [f"    {symbol} = {printer.doprint(value)}" for symbol, value in replacements]
+        text = [printer.doprint(e) for e in reduced]
+        if form == "scalar":
+            lines.append(f"    return {text[0]}")
+        elif form == "matrix":
+            n = eom.n
+            rows = [f"[{', '.join(text[i * n : (i + 1) * n])}]" for i in range(n)]
+            lines.append(f"    return [{', '.join(rows)}]")
+        elif form == "forward":
+            n = eom.n
+            lines.append(f"    return [{', '.join(text[: n * n])}], [{', '.join(text[n * n :])}]")
+        else:
+            lines.append(f"    return [{', '.join(text)}]")
+        return lines
+
+    parts = [
+        function("M", ("q", "p"), list(eom.M), "matrix"),
+        function("C", ("q", "qd", "p"), list(eom.C), "vector"),
+        function("G", ("q", "p"), list(eom.G), "vector"),
+        function("Q", ("q", "qd", "u", "p"), list(eom.Q), "vector"),
+        function("K", ("q", "qd", "p"), [eom.K], "scalar"),
+        function("P", ("q", "p"), [eom.P], "scalar"),
+        function("forward", ("q", "qd", "u", "p"), list(eom.M) + list(eom.Q - eom.C - eom.G), "forward"),
+    ]
+    header = f"# the equations of motion {eom.name!r} in plain Python, printed by robocourse from sympy"
+    source = "\n\n".join([header] + ["\n".join(lines) for lines in parts]) + "\n"
+    return {"name": eom.name, **names, "source": source}
+
+
+def compiled(eom: EquationsOfMotion) -> NumericEOM:
+    """The equations of motion as a `NumericEOM` (its source printed now, see `numeric_source`).
+
+    >>> compiled(single_link_eom()).state_space_function(EXAMPLE_11_1)(0.0, [0.0, 0.0]).round(4)
+    array([  0.    , -18.8654])
+    """
+    return NumericEOM.from_record(numeric_source(eom))
 
 
 def state_space_function(
@@ -570,25 +610,6 @@ def energy_function(eom: EquationsOfMotion, parameters: Parameters | None = None
 # --- the worked examples of chapter 11 --------------------------------------------------
 
 _m1, _a1, _I1, _g, _c1 = sp.symbols("m1 a1 I1 g c1", positive=True)
-
-# Example 11.1 data: m1 = 1 kg, a1 = 0.5 m, I1 = 0.01 kg m^2, c1 = 0.5 Nms/rad; g = 9.81
-EXAMPLE_11_1 = {"m1": 1.0, "a1": 0.5, "I1": 0.01, "c1": 0.5, "g": 9.81}
-
-# Table 11.1 (Examples 11.3, 11.4); i = 3 is the point load, which has no inertia or joint
-TABLE_11_1 = {
-    "m1": 1.0,
-    "m2": 1.0,
-    "m3": 3.0,
-    "L1": 1.0,
-    "L2": 1.0,
-    "I1": 0.01,
-    "I2": 0.01,
-    "a1": 0.5,
-    "a2": 0.5,
-    "c1": 0.5,
-    "c2": 0.5,
-    "g": 9.81,
-}
 
 
 def single_link_eom(friction: bool = True) -> EquationsOfMotion:
