@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robocourse.solutions import lagrange as lg
 from robocourse.solutions._lazy import lazy_module
+from robocourse.solutions.numeric_eom import EXAMPLE_11_1, TABLE_11_1
 
 from . import derived_models
 from .base import AnswerSpec, Exercise, Mistake, Param, Symbols
@@ -35,11 +35,13 @@ from .base import AnswerSpec, Exercise, Mistake, Param, Symbols
 if TYPE_CHECKING:
     import sympy as sp
 
+    from robocourse.solutions import lagrange as lg
     from robocourse.solutions import simulate
 else:
-    # imported where a symbolic path first needs it
+    # imported where a symbolic path first needs it (solutions.lagrange imports sympy)
     sp = lazy_module("sympy")
-    # scipy's integrators: only the simulation exercises need them
+    lg = lazy_module("robocourse.solutions.lagrange")
+    # only the simulation exercises need it
     simulate = lazy_module("robocourse.solutions.simulate")
 
 __all__ = ["GENERALISED_COORDINATES", "LAGRANGE_EOM", "HEIGHT_COORDINATE", "FORWARD_DYNAMICS", "PERIODIC_TORQUES"]
@@ -464,7 +466,7 @@ LAGRANGE_EOM = Exercise(
         # Example 11.1: (m1 a1² + I1) θ̈1 + m1 g a1 cos θ1 = τ1 - c1 θ̇1
         "example-11.1": {"system": "single-link", "data": {}},
         # Section 11.5, eqs. 11.13-11.16 with the data of Table 11.1
-        "section-11.5": {"system": "two-link", "data": dict(lg.TABLE_11_1)},
+        "section-11.5": {"system": "two-link", "data": dict(TABLE_11_1)},
     },
     givens=lambda p: {"symbols": Symbols(_eom_symbols(p))},
     check=_eom_check,
@@ -563,7 +565,7 @@ HEIGHT_COORDINATE = Exercise(
     question=_height_question,
     answers=_height_answers,
     # Example 11.2 uses the link of Example 11.1 (m1 = 1 kg, a1 = 0.5 m, I1 = 0.01 kg m², g = 9.81)
-    textbook={"example-11.2": {"data": {k: lg.EXAMPLE_11_1[k] for k in ("m1", "a1", "I1", "g")}}},
+    textbook={"example-11.2": {"data": {k: EXAMPLE_11_1[k] for k in ("m1", "a1", "I1", "g")}}},
     givens=lambda p: {"symbols": Symbols(["y1", "dy1"])},
     check=_height_data_check,
     mistakes=[
@@ -615,8 +617,9 @@ def _simulate(key: str, damping: bool = True) -> np.ndarray:
     if not damping:
         data.update({k: 0.0 for k in data if k.startswith("c")})
     times = np.asarray(p["times"], float)
+    # the shipped numeric form and numpy's own Dormand-Prince: neither sympy nor scipy to import
     run = simulate.simulate_eom(
-        _eom(p["system"]),
+        derived_models.numeric_equations_of_motion(p["system"]),
         data,
         np.radians(p["q0_deg"]),
         np.zeros(len(p["q0_deg"])),
@@ -624,6 +627,7 @@ def _simulate(key: str, damping: bool = True) -> np.ndarray:
         t_eval=times,
         rtol=1e-9,
         atol=1e-9,
+        method=simulate.OWN_METHOD,
     )
     return np.degrees(run.q)
 
@@ -699,14 +703,14 @@ FORWARD_DYNAMICS = Exercise(
         # Figure 11.2: Example 11.1's link released at θ1 = 0, 6 s
         "figure-11.2": {
             "system": "single-link",
-            "data": dict(lg.EXAMPLE_11_1),
+            "data": dict(EXAMPLE_11_1),
             "q0_deg": [0],
             "times": [round(0.5 * k, 1) for k in range(13)],
         },
         # Example 11.3 / Figure 11.4: Table 11.1 arm from rest, stretched out horizontally (see the errata), 10 s
         "example-11.3": {
             "system": "two-link",
-            "data": dict(lg.TABLE_11_1),
+            "data": dict(TABLE_11_1),
             "q0_deg": [0, 0],
             "times": [round(0.5 * k, 1) for k in range(21)],
         },
@@ -739,7 +743,10 @@ def _periodic(key: str, friction_override: bool | None = None) -> np.ndarray:
     p = json.loads(key)
     friction = p["friction"] if friction_override is None else friction_override
     _, tau = simulate.example_11_4(
-        np.asarray(p["times"], float), omega=2 * math.pi / p["period"], friction=friction, eom=_eom("two-link")
+        np.asarray(p["times"], float),
+        omega=2 * math.pi / p["period"],
+        friction=friction,
+        eom=derived_models.numeric_equations_of_motion("two-link"),
     )
     return tau
 
@@ -760,7 +767,7 @@ def _pt_draw(rng: np.random.Generator) -> dict:
 
 
 def _pt_question(p: Mapping) -> str:
-    data = ", ".join(f"{k} = {v:g}" for k, v in lg.TABLE_11_1.items() if not k.startswith("c"))
+    data = ", ".join(f"{k} = {v:g}" for k, v in TABLE_11_1.items() if not k.startswith("c"))
     friction = (
         "Include the joint friction $c_1 = c_2 = 0.5$ N m s/rad of Table 11.1: the motors also overcome "
         "$c_i\\dot\\theta_i$."
@@ -797,7 +804,7 @@ def _no_gravity(p: Mapping, ref) -> np.ndarray:
     # the torques without the gravity terms: those of the same motion with g = 0
     t = np.asarray(p["times"], float)
     q, qd, qdd = simulate.example_11_4_motion(t, 2 * math.pi / p["period"])
-    terms = lg.numeric_terms(_eom("two-link"), {**lg.TABLE_11_1, "g": 0.0})
+    terms = derived_models.numeric_equations_of_motion("two-link").terms({**TABLE_11_1, "g": 0.0})
     c = np.array(simulate.TABLE_11_1_DAMPING) if p["friction"] else np.zeros(2)
     return np.array([terms.M(a) @ b + terms.C(a, v) + c * v for a, v, b in zip(q, qd, qdd)])
 

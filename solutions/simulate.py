@@ -1,11 +1,14 @@
-"""Forward-dynamics simulation (notes section 11.3, eq. 11.3): integrate ẋ = f(x, u) with scipy.
+"""Forward-dynamics simulation (notes section 11.3, eq. 11.3): integrate ẋ = f(x, u).
 
-Two sources of f: the lambdified state-space form of symbolic Lagrangian equations of
-motion (`simulate_eom`, from `lagrange`), and a `Robot` description through the numeric
-U-matrix dynamics of `dynamics.forward_dynamics` (`simulate_robot`).  Both integrate with
+Two sources of f: the state-space form of Lagrangian equations of motion (`simulate_eom`:
+symbolic ones from `lagrange`, lambdified, or their compiled `numeric_eom.NumericEOM`
+form, which needs no sympy), and a `Robot` description through the numeric U-matrix
+dynamics of `dynamics.forward_dynamics` (`simulate_robot`).  Both integrate with
 `scipy.integrate.solve_ivp` using the 8th-order Dormand-Prince method (DOP853) at
 rtol = atol = 1e-10 by default: tight enough that an undamped arm conserves its energy to
 about 1e-8 of its scale over the notes' time spans, which is what the energy tests check.
+``method="dopri5"`` integrates with `ode.dormand_prince` instead, the 5(4) pair in numpy
+alone, for callers that must not pay for importing scipy (0.5 CPU-s).
 Each result carries the kinetic and potential energy at every sample.  The worked examples
 of chapter 11 (Figures 11.2, 11.4, 11.5) are one call each for plotting.
 """
@@ -14,25 +17,23 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeAlias
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 
-from . import dynamics
+from . import dynamics, ode
+from ._lazy import lazy_module
 from ._types import ArrayLike, FloatArray
-from .lagrange import (
-    EXAMPLE_11_1,
-    TABLE_11_1,
-    EquationsOfMotion,
-    Inputs,
-    Parameters,
-    SingularMassMatrixError,
-    numeric_terms,
-    single_link_eom,
-    state_space_function,
-    two_link_eom,
-)
+from .dynamics import SingularMassMatrixError
+from .numeric_eom import EXAMPLE_11_1, TABLE_11_1, Inputs, NumericEOM, NumericTerms
 from .robot import Robot
+
+if TYPE_CHECKING:
+    from . import lagrange
+    from .lagrange import EquationsOfMotion, Parameters
+else:
+    # sympy (0.3 CPU-s to import): only where symbolic equations of motion are simulated
+    lagrange = lazy_module("robocourse.solutions.lagrange")
 
 __all__ = [
     "SimulationError",
@@ -40,6 +41,7 @@ __all__ = [
     "Simulation",
     "DEFAULT_RTOL",
     "DEFAULT_ATOL",
+    "OWN_METHOD",
     "TABLE_11_1_DAMPING",
     "integrate",
     "simulate_eom",
@@ -55,6 +57,7 @@ __all__ = [
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-10
 DEFAULT_METHOD = "DOP853"  # high order: few steps at tight tolerances for smooth arm dynamics
+OWN_METHOD = "dopri5"  # ode.dormand_prince: no scipy to import
 
 # viscous friction c1, c2 of the Table 11.1 joints, Nms/rad (the robot schema has no key for it)
 TABLE_11_1_DAMPING = (TABLE_11_1["c1"], TABLE_11_1["c2"])
@@ -111,10 +114,14 @@ def integrate(
 ) -> tuple[FloatArray, FloatArray]:
     """Samples (t, x) of the solution of ẋ = f(t, x), x(0) = x0, from 0 to t_final.
 
-    A `SingularMassMatrixError` raised by f is passed on with the time it happened at.
+    `method` is one of `scipy.integrate.solve_ivp`'s, or `OWN_METHOD` ("dopri5") for
+    `ode.dormand_prince`, which needs no scipy.  A `SingularMassMatrixError` raised by f is
+    passed on with the time it happened at.
 
     >>> t, x = integrate(lambda t, x: -x, [1.0], 1.0, t_eval=[0.0, 1.0])
     >>> x[:, 0].round(8)
+    array([1.        , 0.36787944])
+    >>> integrate(lambda t, x: -x, [1.0], 1.0, t_eval=[0.0, 1.0], method="dopri5")[1][:, 0].round(8)
     array([1.        , 0.36787944])
     """
     t_eval = _times(t_final, t_eval)
@@ -124,6 +131,14 @@ def integrate(
     def tracked(t: float, x: FloatArray) -> ArrayLike:
         time[0] = t
         return f(t, x)
+
+    if method == OWN_METHOD:
+        try:
+            return t_eval, ode.dormand_prince(tracked, x0, t_eval, rtol=rtol, atol=atol)
+        except SingularMassMatrixError as exc:
+            raise SingularMassMatrixError(f"at t = {time[0]:.6g} s: {exc}") from exc
+        except ode.IntegrationError as exc:
+            raise SimulationError(str(exc)) from exc
 
     from scipy.integrate import solve_ivp  # 0.5 CPU-s to import: only where a run integrates
 
@@ -137,7 +152,7 @@ def integrate(
 
 
 def simulate_eom(
-    eom: EquationsOfMotion,
+    eom: EquationsOfMotion | NumericEOM,
     parameters: Parameters,
     q0: ArrayLike,
     qd0: ArrayLike,
@@ -147,22 +162,34 @@ def simulate_eom(
     t_eval: ArrayLike | None = None,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
+    method: str = DEFAULT_METHOD,
 ) -> Simulation:
-    """Forward dynamics of symbolic equations of motion (eq. 11.3) from q(0) = q0, q̇(0) = qd0.
+    """Forward dynamics of equations of motion (eq. 11.3) from q(0) = q0, q̇(0) = qd0.
 
-    `inputs` are the values of `eom.inputs` (None: zero; an array; or u(t, x)); the friction
-    terms in `eom.Q` act on their own.  Example 11.1, free fall from θ1 = 0 for one second:
+    `eom` is symbolic (`lagrange.EquationsOfMotion`) or compiled (`numeric_eom.NumericEOM`,
+    which with ``method="dopri5"`` simulates without sympy or scipy).  `inputs` are the
+    values of `eom.inputs` (None: zero; an array; or u(t, x)); the friction terms in `eom.Q`
+    act on their own.  Example 11.1, free fall from θ1 = 0 for one second:
 
-    >>> from robocourse.solutions.lagrange import single_link_eom, EXAMPLE_11_1
+    >>> from robocourse.solutions.lagrange import single_link_eom, compiled, EXAMPLE_11_1
     >>> run = simulate_eom(single_link_eom(), EXAMPLE_11_1, [0.0], [0.0], 1.0, t_eval=[0.0, 1.0])
+    >>> np.degrees(run.q[-1]).round(1)
+    array([-120.8])
+    >>> run = simulate_eom(compiled(single_link_eom()), EXAMPLE_11_1, [0.0], [0.0], 1.0, t_eval=[0.0, 1.0],
+    ...                    method="dopri5")
     >>> np.degrees(run.q[-1]).round(1)
     array([-120.8])
     """
     n = eom.n
     q0, qd0 = _initial(q0, n, "q0"), _initial(qd0, n, "qd0")
-    f = state_space_function(eom, parameters, inputs)
-    t, x = integrate(f, np.concatenate([q0, qd0]), t_final, t_eval=t_eval, rtol=rtol, atol=atol)
-    terms = numeric_terms(eom, parameters)
+    terms: NumericTerms
+    if isinstance(eom, NumericEOM):
+        f = eom.state_space_function(parameters, inputs)
+        terms = eom.terms(parameters)
+    else:
+        f = lagrange.state_space_function(eom, parameters, inputs)
+        terms = lagrange.numeric_terms(eom, parameters)
+    t, x = integrate(f, np.concatenate([q0, qd0]), t_final, t_eval=t_eval, rtol=rtol, atol=atol, method=method)
     q, qd = x[:, :n], x[:, n:]
     kinetic = np.array([terms.kinetic(a, b) for a, b in zip(q, qd)])
     potential = np.array([terms.potential(a) for a in q])
@@ -273,7 +300,7 @@ def example_11_1(t_final: float = 6.0, t_eval: ArrayLike | None = None) -> Simul
     >>> float(np.degrees(run.q[-1, 0]).round(1))          # settling about hanging down, -90°
     -89.7
     """
-    return simulate_eom(single_link_eom(), EXAMPLE_11_1, [0.0], [0.0], t_final, t_eval=t_eval)
+    return simulate_eom(lagrange.single_link_eom(), EXAMPLE_11_1, [0.0], [0.0], t_final, t_eval=t_eval)
 
 
 def example_11_3(t_final: float = 10.0, t_eval: ArrayLike | None = None, q0: ArrayLike = (0.0, 0.0)) -> Simulation:
@@ -286,7 +313,7 @@ def example_11_3(t_final: float = 10.0, t_eval: ArrayLike | None = None, q0: Arr
     >>> np.degrees(run.q.min(axis=0)).round(1), np.degrees(run.q.max(axis=0)).round(1)
     (array([-168. ,  -38.1]), array([ 0. , 29.2]))
     """
-    return simulate_eom(two_link_eom(), TABLE_11_1, q0, [0.0, 0.0], t_final, t_eval=t_eval)
+    return simulate_eom(lagrange.two_link_eom(), TABLE_11_1, q0, [0.0, 0.0], t_final, t_eval=t_eval)
 
 
 def example_11_4_motion(t: ArrayLike, omega: float = np.pi) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -305,14 +332,18 @@ def example_11_4_motion(t: ArrayLike, omega: float = np.pi) -> tuple[FloatArray,
 
 
 def example_11_4(
-    t: ArrayLike | None = None, omega: float = np.pi, friction: bool = True, eom: EquationsOfMotion | None = None
+    t: ArrayLike | None = None,
+    omega: float = np.pi,
+    friction: bool = True,
+    eom: EquationsOfMotion | NumericEOM | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Figure 11.5(d): motor torques τ = M q̈ + C + G (+ c q̇) for Example 11.4's motion (eq. 11.17).
 
     The arm is Example 11.3's, so with `friction` the torques also overcome the joint
     friction c_i q̇_i of Table 11.1 (about 1.2 N m at most; the notes do not say either way).
     Returns (t, tau) with tau of shape (T, 2).  `eom` is the arm's equations of motion if the
-    caller has them already (`two_link_eom()`, derived here otherwise: seconds of sympy).
+    caller has them already (`two_link_eom()`, derived here otherwise: seconds of sympy), or
+    their compiled `NumericEOM` (then no sympy is imported).
 
     >>> t, tau = example_11_4([0.0])
     >>> tau.round(2)
@@ -320,7 +351,10 @@ def example_11_4(
     """
     t = np.linspace(0.0, 2 * np.pi / omega, 201) if t is None else np.asarray(t, dtype=float)
     q, qd, qdd = example_11_4_motion(t, omega)
-    terms = numeric_terms(two_link_eom() if eom is None else eom, TABLE_11_1)
+    if isinstance(eom, NumericEOM):
+        terms = eom.terms(TABLE_11_1)
+    else:
+        terms = lagrange.numeric_terms(lagrange.two_link_eom() if eom is None else eom, TABLE_11_1)
     c = np.array(TABLE_11_1_DAMPING) if friction else np.zeros(2)
     tau = np.array([terms.M(a) @ b + terms.C(a, v) + terms.G(a) + c * v for a, v, b in zip(q, qd, qdd)]).reshape(-1, 2)
     return t, tau
