@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 
+import numpy as np
 import pytest
 import sympy as sp
 
@@ -29,6 +30,38 @@ def _same_at_random_states(a, b, trials: int = 5) -> None:
 
 
 KEYS = sorted(derived_models.derivations())
+EOM_KEYS = [key for key in KEYS if key.startswith("eom/")]
+
+
+def _numeric_agrees_at_random_states(numeric, symbolic, trials: int = 5) -> None:
+    """The compiled numeric form (a NumericEOM) gives the symbolic equations' values at random states."""
+    assert numeric.q == tuple(s.name for s in symbolic.q) and numeric.qd == tuple(s.name for s in symbolic.qd)
+    assert numeric.inputs == tuple(s.name for s in symbolic.inputs)
+    assert numeric.parameters == tuple(s.name for s in symbolic.parameters)
+    rng = random.Random(13)
+    for _ in range(trials):
+        # inside every model's domain (the height coordinate needs |y1| < a1)
+        values = {
+            s: rng.uniform(0.1, 0.4) if s.name in ("y1", "dy1") else rng.uniform(0.5, 2.0)
+            for s in (*symbolic.q, *symbolic.qd, *symbolic.inputs, *symbolic.parameters)
+        }
+        q = [values[s] for s in symbolic.q]
+        qd = [values[s] for s in symbolic.qd]
+        u = [values[s] for s in symbolic.inputs]
+        terms = numeric.terms({s.name: values[s] for s in symbolic.parameters})
+        for got, expr in [
+            (terms.M(q), symbolic.M),
+            (terms.C(q, qd), symbolic.C),
+            (terms.G(q), symbolic.G),
+            (terms.Q(q, qd, u), symbolic.Q),
+            (terms.kinetic(q, qd), symbolic.K),
+            (terms.potential(q), symbolic.P),
+        ]:
+            expected = np.array(sp.Matrix([expr]).subs(values).evalf().tolist(), dtype=float).reshape(np.shape(got))
+            assert np.allclose(got, expected, rtol=1e-12, atol=1e-12), (numeric.name, expr)
+        qdd = symbolic.M.LUsolve(symbolic.Q - symbolic.C - symbolic.G).subs(values).evalf()
+        f = numeric.state_space_function({s.name: values[s] for s in symbolic.parameters}, u)
+        assert np.allclose(f(0.0, q + qd), qd + [float(x) for x in qdd], rtol=1e-10, atol=1e-12), numeric.name
 
 
 def _same_expressions_at_random_values(a, b, trials: int = 5) -> None:
@@ -53,6 +86,7 @@ def test_shipped_result_equals_a_fresh_derivation(key):
     fresh = derived_models.derivations()[key]()
     if key.startswith("eom/"):
         _same_at_random_states(derived_models.shipped(key), fresh)
+        _numeric_agrees_at_random_states(derived_models.numeric(key, lambda: pytest.fail("not shipped")), fresh)
     else:
         _same_expressions_at_random_values(derived_models.shipped(key), fresh)
 
@@ -124,3 +158,50 @@ def test_printed_form_falls_back_to_deriving(monkeypatch):
         derived_models.printed("eom/single-link", lambda: derived_models.derive("single-link"))["M"]
         == "Matrix([[I1 + a1**2*m1]])"
     )
+
+
+@pytest.mark.parametrize("key", EOM_KEYS)
+def test_every_equations_of_motion_record_ships_its_numeric_form(key):
+    record = derived_models._shipped_data()[key]["numeric"]
+    assert record["source"].startswith("# the equations of motion")
+    numeric = derived_models.numeric(key, lambda: pytest.fail("a shipped key is not derived again"))
+    _numeric_agrees_at_random_states(numeric, derived_models.shipped(key), trials=2)
+
+
+def test_numeric_form_is_compiled_without_importing_sympy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from robocourse.exercises import derived_models as d\n"
+        "from robocourse.solutions.numeric_eom import TABLE_11_1\n"
+        f"models = [d.numeric(k, None) for k in {EOM_KEYS!r}]\n"
+        "f = d.numeric_equations_of_motion('two-link').state_space_function(TABLE_11_1)\n"
+        "assert abs(f(0.0, [0.0, 0.0, 0.0, 0.0])[2]) > 1\n"
+        "assert 'sympy' not in sys.modules, 'sympy was imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_numeric_form_falls_back_to_printing_the_equations(monkeypatch):
+    # a record without its numeric form (a file written before it existed): printed from the equations now
+    shipped = derived_models._shipped_data()
+    without = {key: {k: v for k, v in data.items() if k != "numeric"} for key, data in shipped.items()}
+    monkeypatch.setattr(derived_models, "_shipped_data", lambda: without)
+    monkeypatch.setattr(derived_models, "_NUMERIC_CACHE", {})
+    numeric = derived_models.numeric_equations_of_motion("two-link")
+    assert numeric.source == shipped["eom/two-link"]["numeric"]["source"]
+    monkeypatch.setattr(derived_models, "_shipped_data", lambda: {})
+    monkeypatch.setattr(derived_models, "_CACHE", {})
+    monkeypatch.setattr(derived_models, "_NUMERIC_CACHE", {})
+    assert derived_models.numeric_equations_of_motion("single-link").terms(
+        {"m1": 1.0, "a1": 0.5, "I1": 0.01, "c1": 0.5, "g": 9.81}
+    ).M([0.3]).tolist() == [[0.26]]
+    with pytest.raises(ValueError, match="unknown system 'three-link'"):
+        derived_models.numeric_equations_of_motion("three-link")
+
+
+def test_numeric_form_names_a_missing_parameter():
+    with pytest.raises(ValueError, match=r"no value for parameter\(s\) g of the equations of motion 'example-11\.1'"):
+        derived_models.numeric_equations_of_motion("single-link").terms({"m1": 1.0, "a1": 0.5, "I1": 0.01, "c1": 0.5})
