@@ -33,6 +33,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from robocourse.wire import (
+    ENCODER_MISSING,
     ERROR_CODES,
     RESULT_MARKER,
     Budgets,
@@ -50,6 +51,7 @@ from robocourse.wire import (
 )
 
 __all__ = [
+    "ENCODER_MISSING",
     "ERROR_CODES",
     "RESULT_MARKER",
     "Budgets",
@@ -80,9 +82,9 @@ def capture_request(request: Mapping) -> dict:
     return {**request, "digest": "with"}
 
 
-def capture_code(request: Mapping, nonce: str, limits: Any) -> str:
+def capture_code(request: Mapping, nonce: str, limits: Any, *, preloaded: bool = False) -> str:
     """The cell run right after an answer cell: the same encoder, for that one answer."""
-    return extraction_code([capture_request(request)], nonce, limits)
+    return extraction_code([capture_request(request)], nonce, limits, preloaded=preloaded)
 
 
 def final_requests(requests: Sequence[Mapping], captured: Mapping) -> list[dict]:

@@ -286,3 +286,33 @@ def test_answer_that_sleeps_meets_the_wall_clock_alarm():
     answers = extract({"slow": Sleepy(), "fine": 2.0}, numeric("slow", "fine"), limits=limits)
     assert answers["slow"]["error"] == "timeout" and answers["fine"]["value"] == 2.0
     assert time.monotonic() - started < 5
+
+
+def test_a_preloaded_extraction_cell_carries_none_of_the_encoder():
+    """A zygote's kernel has the encoder compiled already (``wire_module_name()`` in its
+    sys.modules): the cell then holds the requests and the nonce only, and says so clearly
+    when the kernel's own code removed the module."""
+    import types
+
+    from robocourse.wire import ENCODER_MISSING, encoder_source, wire_module_name
+
+    nonce = "b" * 32
+    code = extraction_code(numeric("R"), nonce, LIMITS, preloaded=True)
+    assert len(code) < 2000 < len(extraction_code(numeric("R"), nonce, LIMITS))
+    assert encoder_source()[:500] not in code and repr(encoder_source())[:500] not in code
+    name = wire_module_name()
+    module = types.ModuleType(name)
+    exec(compile(encoder_source(), "<robocourse-wire>", "exec"), module.__dict__)
+    captured, saved = io.StringIO(), sys.stdout
+    sys.modules[name] = module
+    try:
+        sys.stdout = captured
+        exec(code, {"R": [[1.0, 2.0]]})
+    finally:
+        sys.stdout = saved
+        del sys.modules[name]
+    assert parse_extraction_output(captured.getvalue(), nonce, validate_requests(numeric("R")), LIMITS)["R"] == {
+        "value": [[1.0, 2.0]]
+    }
+    with pytest.raises(RuntimeError, match=ENCODER_MISSING):
+        exec(code, {"R": 1.0})

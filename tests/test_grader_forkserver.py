@@ -747,3 +747,40 @@ def test_a_worker_channel_with_a_reply_waiting_still_reads_as_alive():
         assert not worker.alive()
     finally:
         worker.close()
+
+
+def test_forked_kernels_start_with_the_answer_encoder_compiled(kernels, zygote):
+    """The zygote compiles the grader's encoder once, under the name the grader derives from
+    its source; every kernel it forks finds it in sys.modules, and the sandbox says so."""
+    from robocourse.wire import wire_module_name
+
+    assert zygote.wire == wire_module_name()
+    box, client = kernels.start()
+    assert box.wire_preloaded
+    found = kernels.ask(
+        client, f"import json, sys\nprint(json.dumps(callable(sys.modules[{wire_module_name()!r}].main)))"
+    )
+    assert found is True
+
+
+@pytest.mark.slow
+def test_a_notebook_that_removes_the_preloaded_encoder_is_still_read():
+    """Code that drops the encoder's module from sys.modules costs nothing: the grader sends
+    the encoder's source and reads the answers as from any other kernel."""
+    from robocourse.grader.kernels.execute import execute_notebook
+    from robocourse.wire import decode_value
+
+    drop = (
+        "import sys\n"
+        "for _name in [n for n in sys.modules if n.startswith('robocourse_wire_')]:\n"
+        "    del sys.modules[_name]"
+    )
+    nb = new_notebook()
+    nb.cells = [
+        new_code_cell(drop),
+        new_code_cell("R = [[1.0, 0.5]]", metadata={"robocourse": {"answer": "R"}}),
+        new_code_cell(drop),
+    ]
+    result = execute_notebook(nb, [{"name": "R", "encoding": {"type": "numeric"}}], LIMITS)
+    assert result.status == "graded", result.reason
+    assert decode_value(result.answers["R"]["value"]) == [[1.0, 0.5]]

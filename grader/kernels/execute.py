@@ -45,6 +45,7 @@ from dataclasses import asdict, dataclass, field
 from robocourse.errors import UserError
 
 from ..extract import (
+    ENCODER_MISSING,
     ExtractionError,
     capture_code,
     capture_request,
@@ -714,50 +715,36 @@ def _kernel_death(result, client, limits, index, sandbox, meter=None) -> None:
 
 
 async def _extract(node, requests, limits, client, sandbox, result, log, meter=None) -> None:
-    import nbformat
     from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
     if not requests:
         return
-    nonce = new_nonce()
     requests = final_requests(requests, client.captured)  # captured answers: their digests only
-    cell = nbformat.v4.new_code_cell(extraction_code(requests, nonce, limits))
-    node.cells.append(cell)
     budget = 3 * len(requests) * limits.answer_seconds + 15  # wall clock; the kernel's own limit is CPU
-    client.timeout = int(budget) + 1
-    client.budget = max_result_chars(requests, limits)
-    client.limit_hit = None
     cpu_budget = len(requests) * limits.answer_seconds + 5
     if meter is not None and meter.monitored:
         await meter.begin("extraction", cpu_budget)
         budget = max(budget, limits.hard_backstop_s(cpu_budget))
-        client.timeout = int(budget) + 1
-    try:
-        await asyncio.wait_for(client.async_execute_cell(cell, len(node.cells) - 1, store_history=False), budget + 5)
-    except (TimeoutError, CellTimeoutError):
-        result.status, result.reason = "extraction-failed", f"reading the answers took longer than {budget:.0f} s"
-        return
-    except DeadKernelError:
-        if client.limit_hit or sandbox.limit_hit:
-            client.limit_hit = "result"
-        report = sandbox.exit_report() or {}
-        _kernel_death(result, client, limits, "extraction", sandbox, meter)
-        if meter is not None and meter.verdict is not None:
-            if result.status == "timeout":
-                result.status = "extraction-failed"
-        elif report.get("killed") == "cpu":
-            result.status = "extraction-failed"
-            result.reason = f"reading the answers used more than {cpu_budget:g} CPU-s"
-        elif result.status == "kernel-died":
-            result.status = "extraction-failed"
-            result.reason = "the kernel died while the answers were read"
-        return
+    # A zygote's kernel has the encoder compiled already; one whose code removed it from
+    # sys.modules is sent the encoder's source, as any other kernel is.
+    for preloaded in (True, False) if sandbox.wire_preloaded else (False,):
+        try:
+            cell, nonce = await _run_extraction(node, requests, limits, client, budget, preloaded)
+        except (TimeoutError, CellTimeoutError):
+            result.status, result.reason = "extraction-failed", f"reading the answers took longer than {budget:.0f} s"
+            return
+        except DeadKernelError:
+            _extraction_death(result, client, limits, sandbox, meter, cpu_budget)
+            return
+        error = _cell_error(cell)
+        if not (preloaded and error and error["ename"] == "RuntimeError" and ENCODER_MISSING in error["evalue"]):
+            break
+        node.cells.pop()  # that attempt read nothing; the next one carries the source
     stdout = "".join(
         output.get("text", "")
         for output in cell.outputs
         if output.get("output_type") == "stream" and output.get("name") == "stdout"
     )
-    error = _cell_error(cell)
     try:
         result.answers = merge_captured(
             parse_extraction_output(stdout, nonce, requests, limits), client.captured, _code_sources(node)
@@ -767,6 +754,36 @@ async def _extract(node, requests, limits, client, sandbox, result, log, meter=N
         result.status, result.reason = "extraction-failed", str(problem)
         if error:
             result.reason += f" (the extraction cell raised {error['ename']}: {error['evalue']})"[:300]
+
+
+async def _run_extraction(node, requests, limits, client, budget, preloaded):
+    """Run one extraction cell (appended to the notebook) under a fresh nonce; (the cell, the nonce)."""
+    import nbformat
+
+    nonce = new_nonce()
+    cell = nbformat.v4.new_code_cell(extraction_code(requests, nonce, limits, preloaded=preloaded))
+    node.cells.append(cell)
+    client.timeout = int(budget) + 1
+    client.budget = max_result_chars(requests, limits)
+    client.limit_hit = None
+    await asyncio.wait_for(client.async_execute_cell(cell, len(node.cells) - 1, store_history=False), budget + 5)
+    return cell, nonce
+
+
+def _extraction_death(result, client, limits, sandbox, meter, cpu_budget) -> None:
+    if client.limit_hit or sandbox.limit_hit:
+        client.limit_hit = "result"
+    report = sandbox.exit_report() or {}
+    _kernel_death(result, client, limits, "extraction", sandbox, meter)
+    if meter is not None and meter.verdict is not None:
+        if result.status == "timeout":
+            result.status = "extraction-failed"
+    elif report.get("killed") == "cpu":
+        result.status = "extraction-failed"
+        result.reason = f"reading the answers used more than {cpu_budget:g} CPU-s"
+    elif result.status == "kernel-died":
+        result.status = "extraction-failed"
+        result.reason = "the kernel died while the answers were read"
 
 
 def _answer_capture(node, requests, limits, client):
@@ -791,7 +808,9 @@ def _answer_capture(node, requests, limits, client):
         if not isinstance(name, str) or name not in wanted or client.limit_hit:
             return
         nonce = new_nonce()
-        step = nbformat.v4.new_code_cell(capture_code(wanted[name], nonce, limits))
+        step = nbformat.v4.new_code_cell(
+            capture_code(wanted[name], nonce, limits, preloaded=client.sandbox.wire_preloaded)
+        )
         node.cells.append(step)
         saved = client.timeout, client.budget
         client.timeout = int(3 * limits.answer_seconds + 15) + 1  # wall clock; the kernel's limit is CPU

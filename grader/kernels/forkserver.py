@@ -43,6 +43,8 @@ import tempfile
 import threading
 from pathlib import Path
 
+from robocourse.wire import encoder_source, wire_module_name
+
 from .sandbox import (
     SANDBOX_HOME,
     SOCKET_DIR,
@@ -127,7 +129,8 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True,
     args += _bind_args(read_only=_python_roots(python))
     args += ["--chdir", "/"] + _environment_args(uid=0)
     source = ZYGOTE_SOURCE.read_text()
-    return args + ["--", python, "-c", source, str(fd), ",".join(preload), ",".join(known_modules)]
+    # The answer encoder goes along as text: the zygote compiles it once for all its kernels.
+    return args + ["--", python, "-c", source, str(fd), ",".join(preload), ",".join(known_modules), encoder_source()]
 
 
 def _modules_cache(python: str) -> Path | None:
@@ -208,6 +211,7 @@ class Zygote:
         self._startup_timeout_s = startup_timeout_s
         self._retired = False
         self.preloaded = None
+        self.wire: str | None = None  # the encoder module its kernels start with (its ping says)
 
     def _request(self, message: dict, fds=(), timeout: float = 30.0):
         with self._lock:
@@ -252,6 +256,7 @@ class Zygote:
         if self.preloaded is None:
             reply, _ = self._request({"op": "ping"}, timeout=self._startup_timeout_s)
             self.preloaded = reply.get("preloaded", [])
+            self.wire = reply.get("wire")
             modules = reply.get("kernel_modules")
             if isinstance(modules, list) and modules != self._known_modules:
                 _write_modules_cache(self._modules_cache, modules)
@@ -336,6 +341,7 @@ class AttachedZygote(Zygote):
         self._startup_timeout_s = 60.0
         self._retired = False
         self.preloaded = None
+        self.wire = None
         self._modules_cache, self._known_modules = None, []
         # no `process`: the zygote is the starting process's; every method that would use it is overridden
 
@@ -532,9 +538,14 @@ class ForkedKernelSandbox(KernelSandbox):
         self._zygote = zygote
         self._pidfd = None
         self.pid = None
+        self._wire_preloaded = False  # known once its zygote has said what it compiled
 
     def command(self) -> list[str]:
         raise NotImplementedError("a forked kernel has no command line; see zygote.py")
+
+    @property
+    def wire_preloaded(self) -> bool:
+        return self._wire_preloaded
 
     async def start(self):
         if self._started:
@@ -546,6 +557,7 @@ class ForkedKernelSandbox(KernelSandbox):
         connection = dict(_PORTS, key=secrets.token_hex(32), signature_scheme="hmac-sha256", kernel_name="robocourse")
         if zygote.preloaded is None:  # the zygote's first imports: off the event loop
             await asyncio.get_running_loop().run_in_executor(None, zygote.wait_ready)
+        self._wire_preloaded = zygote.wire is not None and zygote.wire == wire_module_name()
         self._prepare_cgroup()
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
         try:

@@ -439,6 +439,12 @@ class KernelSandbox:
     def base_dir(self) -> str | None:
         return self._base
 
+    @property
+    def wire_preloaded(self) -> bool:
+        """Whether the kernel starts with the answer encoder compiled (a zygote's kernel):
+        then extraction and capture cells carry none of its source."""
+        return False
+
     def monitor_config(self) -> dict:
         """What the monitor enforces until the grader charges the first cell."""
         return {

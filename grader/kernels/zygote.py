@@ -37,7 +37,8 @@ Protocol (SOCK_SEQPACKET, one JSON object per message):
             "keep": [read-only directories of the interpreter], "monitor": {...}}
            with the log file's and the monitor channel's descriptors attached (SCM_RIGHTS)
   reply    {"ok": true} with a pidfd of the monitor attached, or {"ok": false, "error": str}
-  request  {"op": "ping"} -> {"ok": true, "preloaded": [...], "modules": int, "kernel_modules": [...]}
+  request  {"op": "ping"} -> {"ok": true, "preloaded": [...], "modules": int, "kernel_modules": [...],
+            "wire": the name of the answer encoder's module in every kernel's sys.modules, or null}
   request  {"op": "attach"} with one SOCK_SEQPACKET socket attached, no reply: the zygote serves
            that socket too (another worker process of the same grading run), until it closes
 
@@ -690,7 +691,24 @@ def _modules_of_a_kernel():
     ]
 
 
-def _prepare(preload, known_modules):
+def _preload_wire(source):
+    """Compile the grader's answer encoder (its source, given on the command line) into the
+    module every kernel then finds in ``sys.modules``, named as the grader names it
+    (``robocourse.wire.decode.wire_module_name``: the hash of the source). Each kernel has
+    its own copy from the fork; extraction cells then carry none of the source."""
+    if not source:
+        return None
+    import hashlib
+    import types
+
+    name = "robocourse_wire_" + hashlib.sha256(source.encode("utf-8")).hexdigest()[:16]
+    module = types.ModuleType(name)
+    exec(compile(source, "<robocourse-wire>", "exec"), module.__dict__)  # noqa: S102 - the grader's own encoder
+    sys.modules[name] = module
+    return name
+
+
+def _prepare(preload, known_modules, wire_source=""):
     """Import what every kernel needs, once; returns (the preloaded names, the kernel's modules).
 
     ``known_modules`` is the list a probe found before for this interpreter and these
@@ -704,20 +722,21 @@ def _prepare(preload, known_modules):
     preload = _preload(preload)
     modules = known_modules if known_modules else _modules_of_a_kernel()
     _preload(modules)
+    wire = _preload_wire(wire_source)
     if threading.active_count() != 1:  # forking a threaded process would be unsafe
         raise RuntimeError(f"the zygote has {threading.active_count()} threads after its imports")
     # Everything imported so far moves to the collector's permanent generation: a kernel's
     # collections then never walk (and so never copy-on-write) the zygote's objects.
     gc.collect()
     gc.freeze()
-    return preload, modules
+    return preload, modules, wire
 
 
-def serve(channel, preload, known_modules=()):
+def serve(channel, preload, known_modules=(), wire_source=""):
     """Serve spawn requests on ``channel`` and on every channel attached through it; return
     when ``channel`` closes (the grader process is gone). An attached channel (a pool worker
     of the same grader run) that closes is dropped."""
-    preload, modules = _prepare(preload, list(known_modules))
+    preload, modules, wire = _prepare(preload, list(known_modules), wire_source)
     own_pid_ns = os.open("/proc/self/ns/pid", os.O_RDONLY | os.O_CLOEXEC)
     signal.signal(signal.SIGCHLD, _reap)
     channels = {channel.fileno(): channel}
@@ -729,7 +748,7 @@ def serve(channel, preload, known_modules=()):
         except InterruptedError:
             continue
         for fd, _ in events:
-            attached = _serve_one(channels[fd], preload, modules, own_pid_ns)
+            attached = _serve_one(channels[fd], (preload, modules, wire), own_pid_ns)
             if attached is False:
                 if fd == channel.fileno():
                     return
@@ -740,7 +759,7 @@ def serve(channel, preload, known_modules=()):
                 poller.register(attached, select.POLLIN)
 
 
-def _serve_one(channel, preload, modules, own_pid_ns):
+def _serve_one(channel, prepared, own_pid_ns):
     """Answer one request of ``channel``: False when it closed, the new channel of an "attach"
     request (which has no reply), else None."""
     try:
@@ -765,7 +784,8 @@ def _serve_one(channel, preload, modules, own_pid_ns):
                 raise ValueError("an attached channel must be a SOCK_SEQPACKET socket")
             return attached
         if request.get("op") == "ping":
-            reply.update(preloaded=list(preload), modules=len(sys.modules), kernel_modules=modules)
+            preload, modules, wire = prepared
+            reply.update(preloaded=list(preload), modules=len(sys.modules), kernel_modules=modules, wire=wire)
         elif request.get("op") == "spawn":
             if len(fds) != 2:
                 raise ValueError("a spawn request carries exactly two descriptors (the log, the monitor's channel)")
@@ -792,4 +812,5 @@ if __name__ == "__main__" and sys.argv[1:2] == ["--monitor"]:
 elif __name__ == "__main__":
     _channel = socket.socket(fileno=int(sys.argv[1]))
     _known = sys.argv[3].split(",") if len(sys.argv) > 3 else []
-    serve(_channel, [name for name in sys.argv[2].split(",") if name], [name for name in _known if name])
+    _wire_source = sys.argv[4] if len(sys.argv) > 4 else ""
+    serve(_channel, [name for name in sys.argv[2].split(",") if name], [name for name in _known if name], _wire_source)

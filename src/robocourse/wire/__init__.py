@@ -35,6 +35,7 @@ array([0.5, nan])
 """
 
 from .decode import (
+    ENCODER_MISSING,
     ERROR_CODES,
     RESULT_MARKER,
     Budgets,
@@ -51,9 +52,11 @@ from .decode import (
     new_nonce,
     parse_extraction_output,
     validate_requests,
+    wire_module_name,
 )
 
 __all__ = [
+    "ENCODER_MISSING",
     "ERROR_CODES",
     "RESULT_MARKER",
     "Budgets",
@@ -70,4 +73,5 @@ __all__ = [
     "new_nonce",
     "parse_extraction_output",
     "validate_requests",
+    "wire_module_name",
 ]

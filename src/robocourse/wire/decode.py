@@ -38,6 +38,8 @@ __all__ = [
     "validate_requests",
     "encoder_source",
     "extraction_code",
+    "wire_module_name",
+    "ENCODER_MISSING",
     "max_result_chars",
     "parse_extraction_output",
     "check_entry",
@@ -219,31 +221,49 @@ def encoder_source() -> str:
     return resources.files(__package__).joinpath("encoder.py").read_text(encoding="utf-8")
 
 
-def extraction_code(requests: Any, nonce: str, limits: Any) -> str:
+# What a preloaded extraction cell raises when the kernel's code removed the encoder's module.
+ENCODER_MISSING = "the answer encoder is missing from this kernel"
+
+
+@lru_cache(maxsize=1)
+def wire_module_name() -> str:
+    """The name the encoder's module has in a kernel's ``sys.modules``: keyed by the hash of
+    its source, so a kernel never uses an encoder of another version. The zygote, which
+    compiles the encoder once for every kernel it forks, derives the same name."""
+    return "robocourse_wire_" + hashlib.sha256(encoder_source().encode("utf-8")).hexdigest()[:16]
+
+
+def extraction_code(requests: Any, nonce: str, limits: Any, *, preloaded: bool = False) -> str:
     """Source of the cell that encodes these (validated) requests under this nonce.
 
-    The cell holds the encoder, the requests, the budgets and the nonce; never reference
-    answers or secrets. It runs the encoder in a private namespace, reading the user's
-    globals.
+    The cell holds the requests, the budgets and the nonce; never reference answers or
+    secrets. It runs the encoder in a private namespace, reading the user's globals. The
+    encoder is compiled once per kernel, as a module named `wire_module_name()`: a kernel
+    forked by the zygote has it from the start (``preloaded``: the cell then carries none of
+    its source, and a kernel whose code removed it gets no answers read), any other kernel
+    gets the source with its first extraction or capture.
     """
     requests = validate_requests(requests)
     if not (isinstance(nonce, str) and nonce.isalnum() and len(nonce) >= 16):
         raise RequestError("the nonce must be at least 16 alphanumeric characters")
     settings = Budgets.from_limits(limits).kernel_limits()
     # Only reprs of plain str/float/int/list/dict go into the cell: literals, not a parser.
-    # The encoder is compiled once per kernel (a module keyed by its source's hash: a
-    # capture runs after every answer cell); the nonce, requests and budgets are the call's.
-    source = encoder_source()
-    key = "robocourse_wire_" + hashlib.sha256(source.encode("utf-8")).hexdigest()[:16]
+    key = wire_module_name()
+    if preloaded:
+        load = f"if _wire is None:\n    raise RuntimeError({ENCODER_MISSING + ' (its sys.modules was changed)'!r})\n"
+    else:
+        load = (
+            "if _wire is None:\n"
+            "    import types as _types\n"
+            f"    _wire = _types.ModuleType({key!r})\n"
+            f"    exec(compile({encoder_source()!r}, '<robocourse-wire>', 'exec'), _wire.__dict__)\n"
+            f"    _sys.modules[{key!r}] = _wire\n"
+        )
     bootstrap = (
         "import sys as _sys\n"
         f"_wire = _sys.modules.get({key!r})\n"
-        "if _wire is None:\n"
-        "    import types as _types\n"
-        f"    _wire = _types.ModuleType({key!r})\n"
-        f"    exec(compile({source!r}, '<robocourse-wire>', 'exec'), _wire.__dict__)\n"
-        f"    _sys.modules[{key!r}] = _wire\n"
-        f"_wire.main(_NAMESPACE, {requests!r}, {settings!r}, {nonce!r})\n"
+        + load
+        + f"_wire.main(_NAMESPACE, {requests!r}, {settings!r}, {nonce!r})\n"
     )
     return (
         "exec(compile(" + repr(bootstrap) + ", '<robocourse-extraction>', 'exec'), {'_NAMESPACE': globals(), "
