@@ -7,8 +7,10 @@ grader's use of it.
 Protocol
 --------
 1. The grader draws a fresh random nonce for each encoding step and builds a cell
-   (``extraction_code``) holding the encoder's source, the nonce, the encoding requests
-   and the budgets. The cell never holds reference answers or secrets.
+   (``extraction_code``) holding the nonce, the encoding requests and the budgets, and the
+   encoder's source unless the kernel already has it compiled (a kernel forked by the
+   zygote starts with it; any other kernel keeps the module its first cell compiled).
+   The cell never holds reference answers or secrets.
 2. In the kernel the encoder encodes each requested variable (its own JSON writer, so a
    monkeypatched ``json`` or ``numpy.ndarray.tolist`` in the student's session cannot
    forge the grader's view of anything but that student's own answers) and prints

@@ -2,7 +2,8 @@
 
 - ``encoder.py`` runs in the student's kernel. It is a real module (linted, type-checked,
   covered by tests that run it in-process), but the grader never imports it there: it is
-  read as text and sent as the source of a cell (``decode.extraction_code``).
+  read as text and sent as the source of a cell (``decode.extraction_code``), or compiled
+  once by the kernel zygote for every kernel it forks (``decode.wire_module_name``).
 - ``decode.py`` runs in the grader: it builds that cell (requests, budgets, a fresh nonce)
   and reads the one result line back under budgets fixed before decoding.
 
