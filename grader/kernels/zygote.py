@@ -814,3 +814,8 @@ elif __name__ == "__main__":
     _known = sys.argv[3].split(",") if len(sys.argv) > 3 else []
     _wire_source = sys.argv[4] if len(sys.argv) > 4 else ""
     serve(_channel, [name for name in sys.argv[2].split(",") if name], [name for name in _known if name], _wire_source)
+    # Its grader is gone: end at once, without finalising an interpreter that holds ipykernel,
+    # IPython and numpy (tens of ms the grader would wait for at its own exit).
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
