@@ -162,6 +162,13 @@ def grade(
     times (file, submitted_at).  Everything is checked before any notebook runs: a bad input
     raises and nothing is written.
     """
+    from .kernels.executor import prestart
+
+    paths = list(paths)
+    if executor == "local" and any(Path(path).exists() for path in paths):
+        # The zygote's imports (the longest step of grading one file) run while the
+        # inputs are checked and the notebooks read; a bad input stops it with the process.
+        prestart(fork)
     from .gradebook import Gradebook
     from .pipeline import (
         PipelineError,
@@ -173,7 +180,6 @@ def grade(
         refuse_assigned_without_manifest,
     )
 
-    paths = list(paths)
     manifest = load_manifest(assignment, course) if assignment is not None else None
     found = discover_notebooks(paths)
     submission_times = read_submission_times(times) if times is not None else None
