@@ -35,6 +35,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import copy
+import functools
 import json
 import os
 import re
@@ -247,6 +248,7 @@ def tolerate_lost_wakeups(kernel_client, step: float = 0.5) -> None:
         channel._robocourse_patient = True
 
 
+@functools.lru_cache(maxsize=1)  # one class per process: building a traitlets class costs ~1 ms
 def _make_client_class():
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionComplete

@@ -29,6 +29,7 @@ from __future__ import annotations
 import asyncio
 import atexit
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -480,6 +481,7 @@ async def _handshake(client, timeout=None):
     return found["reply"]
 
 
+@functools.lru_cache(maxsize=1)  # one class per process: building a traitlets class costs ~1 ms
 def _make_client_class():
     from jupyter_client.asynchronous import AsyncKernelClient
 
