@@ -16,16 +16,23 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cache
-from typing import TypeAlias
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
-import sympy as sp
 
+from ._lazy import lazy_module
 from ._types import ArrayLike, FloatArray
 
 # One error for a singular mass matrix, whichever method found it (here: ẋ = f(x, u), eq. 11.3,
 # has no solution at that state).
 from .dynamics import SingularMassMatrixError
+
+if TYPE_CHECKING:
+    import sympy as sp
+else:
+    # imported where a derivation first needs it: the worked examples' data (`TABLE_11_1`) and a
+    # caller that only reads shipped results (robocourse.exercises) need no sympy
+    sp = lazy_module("sympy")
 
 __all__ = [
     "SingularMassMatrixError",
@@ -55,9 +62,9 @@ __all__ = [
 ]
 
 # Values of an EOM's parameters, keyed by symbol or by the symbol's name (`EXAMPLE_11_1`).
-Parameters: TypeAlias = Mapping[sp.Symbol | str, sp.Expr | float]
+Parameters: TypeAlias = "Mapping[sp.Symbol | str, sp.Expr | float]"
 # A solution of equations in the coordinates: coordinate -> its value.
-Solution: TypeAlias = dict[sp.Symbol, sp.Expr]
+Solution: TypeAlias = "dict[sp.Symbol, sp.Expr]"
 # ẋ = f(t, x) of eq. 11.3, as `scipy.integrate.solve_ivp` calls it.
 StateFunction: TypeAlias = Callable[[float, ArrayLike], FloatArray]
 # The inputs u of an EOM: None (zero), fixed values, or u(t, x).
@@ -569,7 +576,12 @@ def energy_function(eom: EquationsOfMotion, parameters: Parameters | None = None
 
 # --- the worked examples of chapter 11 --------------------------------------------------
 
-_m1, _a1, _I1, _g, _c1 = sp.symbols("m1 a1 I1 g c1", positive=True)
+
+@cache
+def _link_symbols() -> tuple[sp.Symbol, ...]:
+    """m1, a1, I1, g, c1 of the single link (Examples 11.1, 11.2)."""
+    return tuple(sp.symbols("m1 a1 I1 g c1", positive=True))
+
 
 # Example 11.1 data: m1 = 1 kg, a1 = 0.5 m, I1 = 0.01 kg m^2, c1 = 0.5 Nms/rad; g = 9.81
 EXAMPLE_11_1 = {"m1": 1.0, "a1": 0.5, "I1": 0.01, "c1": 0.5, "g": 9.81}
@@ -600,6 +612,7 @@ def single_link_eom(friction: bool = True) -> EquationsOfMotion:
     >>> eom.equations[0]
     Eq(a1*g*m1*cos(theta1) + ddtheta1*(I1 + a1**2*m1), -c1*dtheta1 + tau1)
     """
+    _m1, _a1, _I1, _g, _c1 = _link_symbols()
     (th,), (dth,), (ddth,) = coordinates("theta1")
     tau = sp.Symbol("tau1", real=True)
     x, y = _a1 * sp.cos(th), _a1 * sp.sin(th)
@@ -630,6 +643,7 @@ def single_link_height_eom() -> EquationsOfMotion:
     >>> eom.M, eom.C
     (Matrix([[(I1 + a1**2*m1)/(a1**2 - y1**2)]]), Matrix([[dy1**2*y1*(I1 + a1**2*m1)/(a1**4 - 2*a1**2*y1**2 + y1**4)]]))
     """
+    _m1, _a1, _I1, _g, _ = _link_symbols()
     (y,), (dy,), (ddy,) = coordinates("y1")
     Fy = sp.Symbol("F_y", real=True)
     x = sp.sqrt(_a1**2 - y**2)
