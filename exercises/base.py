@@ -516,11 +516,13 @@ class Variant:
         """The stream `rng(*labels)` a kind draws an answer's fixed options from (`Kind.bind`)."""
         return lambda *labels: seeding.sub_rng(self.exercise.id, self.params, name, *labels)
 
-    def answers(self) -> list[AnswerSpec]:
+    def answers(self, *, mistakes: bool = True) -> list[AnswerSpec]:
         """The answer specs, with each named mistake's wrong value attached and symbolic points drawn.
 
         Each spec is bound (`CarryBinding`) to this variant's params and to this one list,
         for carrying a wrong earlier answer forward; a wrong declaration raises DependencyError.
+        Without `mistakes` no wrong value is computed (a notebook's cells do not show them, and
+        a symbolic one is compared with the reference by sympy): `wrong_answers` stay empty.
         """
         import dataclasses
 
@@ -532,7 +534,7 @@ class Variant:
             if options is not None:
                 spec = dataclasses.replace(spec, options=options, encoding=None)
             wrong = []
-            for m in self.exercise.mistakes:
+            for m in self.exercise.mistakes if mistakes else ():
                 if m.answer != spec.name:
                     continue
                 value = jsonable(m.wrong(self.params, spec.reference))

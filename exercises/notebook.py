@@ -184,7 +184,7 @@ def answer_variables(variants: Sequence[Variant]) -> list[list[tuple[str, str]]]
     >>> answer_variables([ex.variant(seed=1), ex.variant(seed=2)])
     [[('R', 'q1_R')], [('R', 'q2_R')]]
     """
-    names = [[spec.name for spec in v.answers()] for v in variants]
+    names = [[spec.name for spec in v.answers(mistakes=False)] for v in variants]
     return prefixed_names(names)
 
 
@@ -263,7 +263,8 @@ def build_notebook(
     if not variants:
         raise ValueError("a notebook needs at least one exercise variant")
     # `specs`: the variants' answers, where the caller has them already (`assign` does)
-    specs = [v.answers() for v in variants] if specs is None else [list(group) for group in specs]
+    # (the cells show no mistake: without them, a symbolic variant is built without sympy)
+    specs = [v.answers(mistakes=False) for v in variants] if specs is None else [list(group) for group in specs]
     if points is not None:
         specs = [[dataclasses.replace(s, points=p) for s, p in zip(group, ps)] for group, ps in zip(specs, points)]
     variables, given_names = _notebook_names(variants, specs)
