@@ -17,8 +17,10 @@ shows the derivation; where the file lacks it, the result is derived and printed
 
 The keys and their derivations are listed by `derivations()` (this module's equations of
 motion, `robocourse.exercises.jacobians.shipped_derivations()`, the coordinate determinants
-of `robocourse.exercises.lagrange.shipped_derivations()` and the generalised inputs of
-`robocourse.exercises.virtual_work.shipped_derivations()`).  A test (slow) derives
+of `robocourse.exercises.lagrange.shipped_derivations()`, the products of two elementary
+rotations of `robocourse.exercises.rotations.shipped_derivations()` and the generalised inputs
+of `robocourse.exercises.virtual_work.shipped_derivations()`).  Where a variant puts numbers
+into a printed result, `robocourse.exercises.sympy_text` does it without sympy.  A test (slow) derives
 every one afresh and checks the shipped result equals it at random values of its symbols,
 so the file can never drift from `robocourse.solutions`.
 """
@@ -31,7 +33,17 @@ from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
 
-__all__ = ["SYSTEMS", "derivations", "equations_of_motion", "derive", "get", "printed", "shipped", "write_shipped"]
+__all__ = [
+    "SYSTEMS",
+    "derivations",
+    "equations_of_motion",
+    "derive",
+    "get",
+    "printed",
+    "printed_equations_of_motion",
+    "shipped",
+    "write_shipped",
+]
 
 _FILE = Path(__file__).with_name("derived_models.json")
 _FORMAT = 2
@@ -158,14 +170,30 @@ def equations_of_motion(system: str):
     return get(f"eom/{system}", _DERIVE_EOM[system])
 
 
+def printed_equations_of_motion(system: str) -> dict[str, str]:
+    """The equations of motion of `system` as sympy prints them, field by field (``M``, ``C``, ``G``,
+    ``Q``, ``K``, ``P``, ``q``, ``qd``, ``qdd``, ``inputs``, ``name``, ``notes``): read without sympy
+    where the file holds them, else derived and printed.
+
+    >>> printed_equations_of_motion("single-link")["M"]
+    'Matrix([[I1 + a1**2*m1]])'
+    """
+    if system not in SYSTEMS:
+        raise ValueError(f"unknown system {system!r}; known: {', '.join(SYSTEMS)}")
+    text = printed(f"eom/{system}", _DERIVE_EOM[system])
+    assert isinstance(text, dict), "an equations-of-motion record prints field by field"
+    return text
+
+
 def derivations() -> dict[str, Callable]:
     """Every shipped key and the function that derives it."""
-    from . import jacobians, lagrange, virtual_work
+    from . import jacobians, lagrange, rotations, virtual_work
 
     return {
         **{f"eom/{system}": _DERIVE_EOM[system] for system in SYSTEMS},
         **jacobians.shipped_derivations(),
         **lagrange.shipped_derivations(),
+        **rotations.shipped_derivations(),
         **virtual_work.shipped_derivations(),
     }
 

@@ -22,6 +22,7 @@ import itertools
 import json
 import math
 from collections.abc import Mapping
+from fractions import Fraction
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,6 +32,7 @@ from robocourse.solutions._lazy import lazy_module
 
 from . import derived_models
 from .base import AnswerSpec, Exercise, Mistake, Param, Symbols
+from .sympy_text import UnsupportedExpression, entries, matrix_text, names_of, substitute
 
 if TYPE_CHECKING:
     import sympy as sp
@@ -131,9 +133,12 @@ def _determinant_key(mechanism: str, candidate: tuple) -> str:
 
 @functools.lru_cache(maxsize=64)
 def _coordinate_determinant(mechanism: str, candidate: tuple) -> str:
-    # shipped (derived_models): the simplification takes sympy seconds, and there are few candidates
+    # shipped (derived_models): the simplification takes sympy seconds, and there are few candidates;
+    # read as printed, so the answer key needs no sympy
     derive = functools.partial(_derive_determinant, mechanism, candidate)
-    return str(derived_models.get(_determinant_key(mechanism, candidate), derive))
+    text = derived_models.printed(_determinant_key(mechanism, candidate), derive)
+    assert isinstance(text, str)
+    return text
 
 
 def shipped_derivations() -> dict:
@@ -343,15 +348,50 @@ def _eom_draw(rng: np.random.Generator) -> dict:
 
 
 def _eom_symbols(p: Mapping) -> list[str]:
-    eom = _eom(p["system"])
-    names = [s.name for s in eom.q] + [s.name for s in eom.qd]
+    printed = derived_models.printed_equations_of_motion(p["system"])
+    names = names_of(printed["q"]) + names_of(printed["qd"])
     if not p["data"]:
         names += list(_DATA_KEYS[p["system"]])
     return names
 
 
+def _fraction(x) -> Fraction:
+    """A param's number as the exact rational it is written as (0.35 -> 7/20), as `_rational`."""
+    return Fraction(x) if isinstance(x, int) else Fraction(repr(float(x)))
+
+
+def _printed_parts(system: str, data: Mapping, names: tuple[str, ...], inputs_zero: bool = False) -> dict:
+    """The fields `names` of `system`'s shipped equations of motion, as one-line Matrix strings
+    with `data`'s numbers put in and expanded (as printed where there are none), without sympy.
+    ``Qf`` is ``Q`` with the `inputs` (motor torques, forces) at zero."""
+    printed = derived_models.printed_equations_of_motion(system)
+    values = {name: _fraction(x) for name, x in data.items()}
+    inputs = {name: Fraction(0) for name in names_of(printed["inputs"])}
+    out = {}
+    for name in names:
+        if name == "Qf":
+            out[name] = substitute(printed["Q"], {**values, **inputs})
+        else:
+            out[name] = substitute(printed[name], values) if values else matrix_text(entries(printed[name]))
+    return out
+
+
 @functools.lru_cache(maxsize=512)
 def _eom_parts(key: str, mistake: str = "") -> dict:
+    if not mistake:
+        try:
+            # the answer key: from the shipped text, so `solve` and `new-exercise` need no sympy
+            p = json.loads(key)
+            return _printed_parts(p["system"], p["data"], ("M", "C", "G", "Qf"))
+        except UnsupportedExpression:
+            pass  # a form the text reader does not handle: sympy's
+    return _derived_parts(key, mistake)
+
+
+@functools.lru_cache(maxsize=512)
+def _derived_parts(key: str, mistake: str = "") -> dict:
+    """M, C, G and Qf with sympy: the named mistakes' (only grading compares them), and the answer key
+    where the text reader cannot (the same expressions as `_printed_parts`, printed as sympy expands them)."""
     p = json.loads(key)
     eom = _eom(p["system"])
     data = p["data"]
@@ -505,6 +545,18 @@ def _height_data_check(p: Mapping) -> None:
 
 @functools.lru_cache(maxsize=256)
 def _height_parts(key: str, mistake: str = "") -> dict:
+    if not mistake:
+        try:
+            # the answer key without sympy: expanded quotients where sympy factors (the same expressions)
+            return _printed_parts("height", json.loads(key)["data"], ("M", "C", "G"))
+        except UnsupportedExpression:
+            pass
+    return _derived_height_parts(key, mistake)
+
+
+@functools.lru_cache(maxsize=256)
+def _derived_height_parts(key: str, mistake: str = "") -> dict:
+    """M, C and G with sympy, factored: the named mistake's, and the answer key where the text reader cannot."""
     p = json.loads(key)
     eom = _eom("height")
     C = eom.C

@@ -12,14 +12,19 @@ it in `catalogue.REGISTRY` (``robocourse author new`` does both).
 
 from __future__ import annotations
 
+import functools
+import itertools
 import math
+import re
 from collections.abc import Mapping
 
 import numpy as np
 
 from robocourse.solutions.transforms import compose_rotations, rot_axis
 
+from . import derived_models
 from .base import AnswerSpec, Exercise, Mistake, Param, Symbols, degrees_for_radians
+from .sympy_text import entries, matrix_text
 
 __all__ = ["ELEMENTARY_ROTATION", "ROTATION_COMPOSITION", "SYMBOLIC_COMPOSITION"]
 
@@ -247,15 +252,45 @@ def _symbolic_rotation(axis: str, symbol):
     }[axis]
 
 
-def _symbolic_product(p: Mapping, frame: str) -> str:
+# The product R_A(u) R_B(v) of two elementary rotations is derived once per axis pair and
+# shipped (derived_models) with placeholder symbols s1, s2; sympy orders a printed product's
+# factors by the symbols' names, so each pair is shipped twice, with u = s1 < v = s2 and with
+# u = s2 > v = s1, and a variant's names (ordered as the placeholders) are written in.
+_PLACEHOLDERS = ("s1", "s2")
+
+
+def _product_key(first: tuple[str, str], second: tuple[str, str]) -> str:
+    (a, u), (b, v) = first, second
+    return f"rotation-product/R{a}({u})*R{b}({v})"
+
+
+def _derive_product(first: tuple[str, str], second: tuple[str, str]):
     import sympy
 
-    R = sympy.eye(3)
-    for axis, name in p["steps"]:
-        Ri = _symbolic_rotation(axis, sympy.Symbol(name))
-        R = R * Ri if frame == "current" else Ri * R
+    return _symbolic_rotation(first[0], sympy.Symbol(first[1])) * _symbolic_rotation(second[0], sympy.Symbol(second[1]))
+
+
+def shipped_derivations() -> dict:
+    """The products of two elementary rotations that `derived_models` ships, by key, with their derivations."""
+    found = {}
+    for a, b in itertools.permutations(_AXES, 2):
+        for u, v in (_PLACEHOLDERS, _PLACEHOLDERS[::-1]):
+            found[_product_key((a, u), (b, v))] = functools.partial(_derive_product, (a, u), (b, v))
+    return found
+
+
+def _symbolic_product(p: Mapping, frame: str) -> str:
+    (a1, n1), (a2, n2) = p["steps"]
+    # current axes post-multiply (R = R_1 R_2), fixed axes pre-multiply (R = R_2 R_1)
+    (a, u), (b, v) = ((a1, n1), (a2, n2)) if frame == "current" else ((a2, n2), (a1, n1))
+    low, high = _PLACEHOLDERS if u < v else _PLACEHOLDERS[::-1]
+    first, second = (a, low), (b, high)
+    text = derived_models.printed(_product_key(first, second), functools.partial(_derive_product, first, second))
+    assert isinstance(text, str)
+    names = {low: u, high: v}
+    rows = [[re.sub(r"\b(s1|s2)\b", lambda m: names[m.group(1)], e) for e in row] for row in entries(text)]
     # One line, no padding: the string is also what a filled notebook's cell shows.
-    return "Matrix(" + sympy.sstr(R.tolist()) + ")"
+    return matrix_text(rows)
 
 
 def _symbolic_question(p: Mapping) -> str:

@@ -25,6 +25,7 @@ from robocourse.solutions.robot import Robot
 
 from . import derived_models
 from .base import AnswerSpec, Exercise, Mistake, Param, Symbols, degrees_for_radians
+from .sympy_text import entries, matrix_text
 
 if TYPE_CHECKING:
     import sympy as sp
@@ -40,7 +41,8 @@ __all__ = ["VIRTUAL_WORK", "GRAVITY_COMPENSATION"]
 _SYSTEMS = ("single-link", "two-link")
 
 
-def _symbols(p: Mapping) -> dict:
+def _symbol_table(p: Mapping) -> dict[str, str]:
+    """The variant's symbols by role (``theta1``, ``tau1``/``Tm1``, ``L1``, ``F``, ...): their names."""
     names = {"theta1": "theta1"}
     if p["system"] == "single-link":
         names.update(tau1="tau1", length="a1" if p["force_at"] == "com" else "L1")
@@ -50,7 +52,11 @@ def _symbols(p: Mapping) -> dict:
         )
     if p["force"] != "none":
         names["F"] = "F_" + p["force"]
-    return {k: sp.Symbol(v) for k, v in names.items()}
+    return names
+
+
+def _symbols(p: Mapping) -> dict:
+    return {k: sp.Symbol(v) for k, v in _symbol_table(p).items()}
 
 
 def _loads(p: Mapping, *, transposed: bool = False, swap_component: bool = False) -> tuple[list, list]:
@@ -110,10 +116,12 @@ def _inputs_key(p: Mapping, **flags) -> str:
 
 @functools.lru_cache(maxsize=256)
 def _reference(key: str, **flags) -> str:
-    # shipped (derived_models) for every variant the params allow: each simplifies for a CPU-second
+    # shipped (derived_models) for every variant the params allow: each simplifies for a CPU-second;
+    # read as printed, so the answer key needs no sympy
     p = json.loads(key)
-    Q = derived_models.get(_inputs_key(p, **flags), functools.partial(_derive_inputs, key, **flags))
-    return "Matrix(" + sp.sstr(Q.tolist()) + ")"
+    Q = derived_models.printed(_inputs_key(p, **flags), functools.partial(_derive_inputs, key, **flags))
+    assert isinstance(Q, str)
+    return matrix_text(entries(Q))
 
 
 def _ref(p: Mapping, **flags) -> str:
@@ -121,7 +129,7 @@ def _ref(p: Mapping, **flags) -> str:
 
 
 def _symbol_names(p: Mapping) -> list[str]:
-    return [s.name for s in _symbols(p).values()]
+    return list(_symbol_table(p).values())
 
 
 def _vw_check(p: Mapping) -> None:
