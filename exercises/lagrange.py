@@ -22,26 +22,26 @@ import itertools
 import json
 import math
 from collections.abc import Mapping
+from fractions import Fraction
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robocourse.solutions import lagrange as lg
 from robocourse.solutions._lazy import lazy_module
-from robocourse.solutions.numeric_eom import EXAMPLE_11_1, TABLE_11_1
 
 from . import derived_models
 from .base import AnswerSpec, Exercise, Mistake, Param, Symbols
+from .sympy_text import UnsupportedExpression, entries, matrix_text, names_of, substitute
 
 if TYPE_CHECKING:
     import sympy as sp
 
-    from robocourse.solutions import lagrange as lg
     from robocourse.solutions import simulate
 else:
-    # imported where a symbolic path first needs it (solutions.lagrange imports sympy)
+    # imported where a symbolic path first needs it
     sp = lazy_module("sympy")
-    lg = lazy_module("robocourse.solutions.lagrange")
-    # only the simulation exercises need it
+    # the simulation exercises only
     simulate = lazy_module("robocourse.solutions.simulate")
 
 __all__ = ["GENERALISED_COORDINATES", "LAGRANGE_EOM", "HEIGHT_COORDINATE", "FORWARD_DYNAMICS", "PERIODIC_TORQUES"]
@@ -133,9 +133,12 @@ def _determinant_key(mechanism: str, candidate: tuple) -> str:
 
 @functools.lru_cache(maxsize=64)
 def _coordinate_determinant(mechanism: str, candidate: tuple) -> str:
-    # shipped (derived_models): the simplification takes sympy seconds, and there are few candidates
+    # shipped (derived_models): the simplification takes sympy seconds, and there are few candidates;
+    # read as printed, so the answer key needs no sympy
     derive = functools.partial(_derive_determinant, mechanism, candidate)
-    return str(derived_models.get(_determinant_key(mechanism, candidate), derive))
+    text = derived_models.printed(_determinant_key(mechanism, candidate), derive)
+    assert isinstance(text, str)
+    return text
 
 
 def shipped_derivations() -> dict:
@@ -345,15 +348,50 @@ def _eom_draw(rng: np.random.Generator) -> dict:
 
 
 def _eom_symbols(p: Mapping) -> list[str]:
-    eom = _eom(p["system"])
-    names = [s.name for s in eom.q] + [s.name for s in eom.qd]
+    printed = derived_models.printed_equations_of_motion(p["system"])
+    names = names_of(printed["q"]) + names_of(printed["qd"])
     if not p["data"]:
         names += list(_DATA_KEYS[p["system"]])
     return names
 
 
+def _fraction(x) -> Fraction:
+    """A param's number as the exact rational it is written as (0.35 -> 7/20), as `_rational`."""
+    return Fraction(x) if isinstance(x, int) else Fraction(repr(float(x)))
+
+
+def _printed_parts(system: str, data: Mapping, names: tuple[str, ...], inputs_zero: bool = False) -> dict:
+    """The fields `names` of `system`'s shipped equations of motion, as one-line Matrix strings
+    with `data`'s numbers put in and expanded (as printed where there are none), without sympy.
+    ``Qf`` is ``Q`` with the `inputs` (motor torques, forces) at zero."""
+    printed = derived_models.printed_equations_of_motion(system)
+    values = {name: _fraction(x) for name, x in data.items()}
+    inputs = {name: Fraction(0) for name in names_of(printed["inputs"])}
+    out = {}
+    for name in names:
+        if name == "Qf":
+            out[name] = substitute(printed["Q"], {**values, **inputs})
+        else:
+            out[name] = substitute(printed[name], values) if values else matrix_text(entries(printed[name]))
+    return out
+
+
 @functools.lru_cache(maxsize=512)
 def _eom_parts(key: str, mistake: str = "") -> dict:
+    if not mistake:
+        try:
+            # the answer key: from the shipped text, so `solve` and `new-exercise` need no sympy
+            p = json.loads(key)
+            return _printed_parts(p["system"], p["data"], ("M", "C", "G", "Qf"))
+        except UnsupportedExpression:
+            pass  # a form the text reader does not handle: sympy's
+    return _derived_parts(key, mistake)
+
+
+@functools.lru_cache(maxsize=512)
+def _derived_parts(key: str, mistake: str = "") -> dict:
+    """M, C, G and Qf with sympy: the named mistakes' (only grading compares them), and the answer key
+    where the text reader cannot (the same expressions as `_printed_parts`, printed as sympy expands them)."""
     p = json.loads(key)
     eom = _eom(p["system"])
     data = p["data"]
@@ -466,7 +504,7 @@ LAGRANGE_EOM = Exercise(
         # Example 11.1: (m1 a1² + I1) θ̈1 + m1 g a1 cos θ1 = τ1 - c1 θ̇1
         "example-11.1": {"system": "single-link", "data": {}},
         # Section 11.5, eqs. 11.13-11.16 with the data of Table 11.1
-        "section-11.5": {"system": "two-link", "data": dict(TABLE_11_1)},
+        "section-11.5": {"system": "two-link", "data": dict(lg.TABLE_11_1)},
     },
     givens=lambda p: {"symbols": Symbols(_eom_symbols(p))},
     check=_eom_check,
@@ -507,6 +545,18 @@ def _height_data_check(p: Mapping) -> None:
 
 @functools.lru_cache(maxsize=256)
 def _height_parts(key: str, mistake: str = "") -> dict:
+    if not mistake:
+        try:
+            # the answer key without sympy: expanded quotients where sympy factors (the same expressions)
+            return _printed_parts("height", json.loads(key)["data"], ("M", "C", "G"))
+        except UnsupportedExpression:
+            pass
+    return _derived_height_parts(key, mistake)
+
+
+@functools.lru_cache(maxsize=256)
+def _derived_height_parts(key: str, mistake: str = "") -> dict:
+    """M, C and G with sympy, factored: the named mistake's, and the answer key where the text reader cannot."""
     p = json.loads(key)
     eom = _eom("height")
     C = eom.C
@@ -565,7 +615,7 @@ HEIGHT_COORDINATE = Exercise(
     question=_height_question,
     answers=_height_answers,
     # Example 11.2 uses the link of Example 11.1 (m1 = 1 kg, a1 = 0.5 m, I1 = 0.01 kg m², g = 9.81)
-    textbook={"example-11.2": {"data": {k: EXAMPLE_11_1[k] for k in ("m1", "a1", "I1", "g")}}},
+    textbook={"example-11.2": {"data": {k: lg.EXAMPLE_11_1[k] for k in ("m1", "a1", "I1", "g")}}},
     givens=lambda p: {"symbols": Symbols(["y1", "dy1"])},
     check=_height_data_check,
     mistakes=[
@@ -703,14 +753,14 @@ FORWARD_DYNAMICS = Exercise(
         # Figure 11.2: Example 11.1's link released at θ1 = 0, 6 s
         "figure-11.2": {
             "system": "single-link",
-            "data": dict(EXAMPLE_11_1),
+            "data": dict(lg.EXAMPLE_11_1),
             "q0_deg": [0],
             "times": [round(0.5 * k, 1) for k in range(13)],
         },
         # Example 11.3 / Figure 11.4: Table 11.1 arm from rest, stretched out horizontally (see the errata), 10 s
         "example-11.3": {
             "system": "two-link",
-            "data": dict(TABLE_11_1),
+            "data": dict(lg.TABLE_11_1),
             "q0_deg": [0, 0],
             "times": [round(0.5 * k, 1) for k in range(21)],
         },
@@ -767,7 +817,7 @@ def _pt_draw(rng: np.random.Generator) -> dict:
 
 
 def _pt_question(p: Mapping) -> str:
-    data = ", ".join(f"{k} = {v:g}" for k, v in TABLE_11_1.items() if not k.startswith("c"))
+    data = ", ".join(f"{k} = {v:g}" for k, v in lg.TABLE_11_1.items() if not k.startswith("c"))
     friction = (
         "Include the joint friction $c_1 = c_2 = 0.5$ N m s/rad of Table 11.1: the motors also overcome "
         "$c_i\\dot\\theta_i$."
@@ -804,7 +854,7 @@ def _no_gravity(p: Mapping, ref) -> np.ndarray:
     # the torques without the gravity terms: those of the same motion with g = 0
     t = np.asarray(p["times"], float)
     q, qd, qdd = simulate.example_11_4_motion(t, 2 * math.pi / p["period"])
-    terms = derived_models.numeric_equations_of_motion("two-link").terms({**TABLE_11_1, "g": 0.0})
+    terms = derived_models.numeric_equations_of_motion("two-link").terms({**lg.TABLE_11_1, "g": 0.0})
     c = np.array(simulate.TABLE_11_1_DAMPING) if p["friction"] else np.zeros(2)
     return np.array([terms.M(a) @ b + terms.C(a, v) + c * v for a, v, b in zip(q, qd, qdd)])
 

@@ -21,19 +21,14 @@ from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 
-from . import dynamics, ode
-from ._lazy import lazy_module
+from . import dynamics, lagrange, ode
 from ._types import ArrayLike, FloatArray
 from .dynamics import SingularMassMatrixError
 from .numeric_eom import EXAMPLE_11_1, TABLE_11_1, Inputs, NumericEOM, NumericTerms
 from .robot import Robot
 
 if TYPE_CHECKING:
-    from . import lagrange
     from .lagrange import EquationsOfMotion, Parameters
-else:
-    # sympy (0.3 CPU-s to import): only where symbolic equations of motion are simulated
-    lagrange = lazy_module("robocourse.solutions.lagrange")
 
 __all__ = [
     "SimulationError",
