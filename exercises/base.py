@@ -521,8 +521,8 @@ class Variant:
 
         Each spec is bound (`CarryBinding`) to this variant's params and to this one list,
         for carrying a wrong earlier answer forward; a wrong declaration raises DependencyError.
-        With `mistakes` False no wrong value is computed (`wrong_answers` stays empty): for a
-        notebook being written, which shows none (a symbolic mistake costs a sympy import).
+        Without `mistakes` no wrong value is computed (a notebook's cells do not show them, and
+        a symbolic one is compared with the reference by sympy): `wrong_answers` stay empty.
         """
         import dataclasses
 

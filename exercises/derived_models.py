@@ -15,16 +15,20 @@ motion, each field's).  `printed(key, derive)` returns that text without importi
 (0.3 CPU-s on its own), for a `solve` or `new-exercise` whose answer key or question only
 shows the derivation; where the file lacks it, the result is derived and printed now.
 
-The records of the chapter 3 Jacobians, positions and determinants (keys starting with one of
-`TERM_KEYS`) also hold the result as exact terms (`robocourse.exercises.trig_polynomials`:
-polynomials in symbols and in sines and cosines of sums of symbols), which `terms(key, derive)`
-reads without sympy: a variant's numbers are substituted into them and the result printed in
-pure Python (those exercises' answer keys and questions).
+Each equations-of-motion record also holds its numeric form: the matrices printed as
+plain Python source in `math` only, with a fixed order of arguments
+(`robocourse.solutions.lagrange.numeric_source`).  `numeric(key, derive)` compiles it into
+a `robocourse.solutions.numeric_eom.NumericEOM` without importing sympy, for the exercises
+that evaluate or simulate the equations (`numeric_equations_of_motion(system)`); where the
+record lacks it, the equations are derived (or read) and printed now, with sympy.  The
+source is this package's own file, written by the build step below, never anyone's input.
 
 The keys and their derivations are listed by `derivations()` (this module's equations of
 motion, `robocourse.exercises.jacobians.shipped_derivations()`, the coordinate determinants
-of `robocourse.exercises.lagrange.shipped_derivations()` and the generalised inputs of
-`robocourse.exercises.virtual_work.shipped_derivations()`).  A test (slow) derives
+of `robocourse.exercises.lagrange.shipped_derivations()`, the products of two elementary
+rotations of `robocourse.exercises.rotations.shipped_derivations()` and the generalised inputs
+of `robocourse.exercises.virtual_work.shipped_derivations()`).  Where a variant puts numbers
+into a printed result, `robocourse.exercises.sympy_text` does it without sympy.  A test (slow) derives
 every one afresh and checks the shipped result equals it at random values of its symbols,
 so the file can never drift from `robocourse.solutions`.
 """
@@ -36,19 +40,22 @@ import json
 from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from . import trig_polynomials
+if TYPE_CHECKING:
+    from robocourse.solutions.numeric_eom import NumericEOM
 
 __all__ = [
     "SYSTEMS",
     "derivations",
     "equations_of_motion",
+    "numeric_equations_of_motion",
     "derive",
     "get",
+    "numeric",
     "printed",
+    "printed_equations_of_motion",
     "shipped",
-    "terms",
-    "TERM_KEYS",
     "write_shipped",
 ]
 
@@ -77,18 +84,14 @@ def derive(system: str):
 _DERIVE_EOM = {system: functools.partial(derive, system) for system in SYSTEMS}
 
 
-# The keys whose records also hold exact terms: the chapter 3 exercises' Jacobians, positions and
-# determinants, into which `solve` and `new-exercise` substitute a variant's lengths without sympy.
-TERM_KEYS = ("jacobian/", "point/", "singularity/")
-
-
-def _encode(value, key: str = "") -> dict:
+def _encode(value) -> dict:
     import sympy as sp
 
-    from robocourse.solutions.lagrange import EquationsOfMotion
+    from robocourse.solutions.lagrange import EquationsOfMotion, numeric_source
 
     if isinstance(value, EquationsOfMotion):
         return {
+            "numeric": numeric_source(value),
             "eom": {
                 f.name: getattr(value, f.name)
                 if isinstance(getattr(value, f.name), str)
@@ -97,10 +100,7 @@ def _encode(value, key: str = "") -> dict:
             },
             "eom_str": _print(value),
         }
-    record = {"expr": sp.srepr(value), "str": _print(value)}
-    if key.startswith(TERM_KEYS):
-        record["terms"] = trig_polynomials.encode(trig_polynomials.from_sympy(value))
-    return record
+    return {"expr": sp.srepr(value), "str": _print(value)}
 
 
 def _print(value) -> str | dict[str, str]:
@@ -166,20 +166,23 @@ def printed(key: str, derive: Callable) -> str | dict[str, str]:
     return text if text is not None else _print(get(key, derive))
 
 
-_TERMS_CACHE: dict[str, trig_polynomials.Polynomial | trig_polynomials.Matrix] = {}
+_NUMERIC_CACHE: dict[str, NumericEOM] = {}
 
 
-def terms(key: str, derive: Callable) -> trig_polynomials.Polynomial | trig_polynomials.Matrix:
-    """The result under `key` as exact polynomials (`trig_polynomials`: a matrix of them, or one),
-    substituted into and printed without sympy: read from the file where it holds them, else the
-    result (shipped or derived) converted now (with sympy).  Kept for the process; do not mutate it."""
-    if key not in _TERMS_CACHE:
+def numeric(key: str, derive: Callable) -> NumericEOM:
+    """The equations of motion under `key` compiled to plain Python functions (a `NumericEOM`):
+    from the record's shipped source without importing sympy, else printed now from `get(key, derive)`."""
+    if key not in _NUMERIC_CACHE:
+        from robocourse.solutions.numeric_eom import NumericEOM
+
         data = _shipped_data().get(key)
-        encoded = None if data is None else data.get("terms")
-        _TERMS_CACHE[key] = (
-            trig_polynomials.decode(encoded) if encoded is not None else trig_polynomials.from_sympy(get(key, derive))
-        )
-    return _TERMS_CACHE[key]
+        record = None if data is None else data.get("numeric")
+        if record is None:
+            from robocourse.solutions.lagrange import numeric_source
+
+            record = numeric_source(get(key, derive))
+        _NUMERIC_CACHE[key] = NumericEOM.from_record(record)
+    return _NUMERIC_CACHE[key]
 
 
 def get(key: str, derive: Callable):
@@ -201,14 +204,42 @@ def equations_of_motion(system: str):
     return get(f"eom/{system}", _DERIVE_EOM[system])
 
 
+def numeric_equations_of_motion(system: str) -> NumericEOM:
+    """The equations of motion of `system` as compiled numeric functions, without sympy where shipped.
+
+    >>> eom = numeric_equations_of_motion("single-link")
+    >>> eom.parameters, eom.terms({"m1": 1.0, "a1": 0.5, "I1": 0.01, "c1": 0.5, "g": 9.81}).M([0.0])
+    (('I1', 'a1', 'c1', 'g', 'm1'), array([[0.26]]))
+    """
+    if system not in SYSTEMS:
+        raise ValueError(f"unknown system {system!r}; known: {', '.join(SYSTEMS)}")
+    return numeric(f"eom/{system}", _DERIVE_EOM[system])
+
+
+def printed_equations_of_motion(system: str) -> dict[str, str]:
+    """The equations of motion of `system` as sympy prints them, field by field (``M``, ``C``, ``G``,
+    ``Q``, ``K``, ``P``, ``q``, ``qd``, ``qdd``, ``inputs``, ``name``, ``notes``): read without sympy
+    where the file holds them, else derived and printed.
+
+    >>> printed_equations_of_motion("single-link")["M"]
+    'Matrix([[I1 + a1**2*m1]])'
+    """
+    if system not in SYSTEMS:
+        raise ValueError(f"unknown system {system!r}; known: {', '.join(SYSTEMS)}")
+    text = printed(f"eom/{system}", _DERIVE_EOM[system])
+    assert isinstance(text, dict), "an equations-of-motion record prints field by field"
+    return text
+
+
 def derivations() -> dict[str, Callable]:
     """Every shipped key and the function that derives it."""
-    from . import jacobians, lagrange, virtual_work
+    from . import jacobians, lagrange, rotations, virtual_work
 
     return {
         **{f"eom/{system}": _DERIVE_EOM[system] for system in SYSTEMS},
         **jacobians.shipped_derivations(),
         **lagrange.shipped_derivations(),
+        **rotations.shipped_derivations(),
         **virtual_work.shipped_derivations(),
     }
 
@@ -217,7 +248,7 @@ def write_shipped(path: str | Path = _FILE) -> Path:
     """Derive every result and write them to `path` (the build step; run after changing a derivation)."""
     import sympy
 
-    models = {key: _encode(derive_one(), key) for key, derive_one in sorted(derivations().items())}
+    models = {key: _encode(derive_one()) for key, derive_one in sorted(derivations().items())}
     payload = {"format": _FORMAT, "sympy": sympy.__version__, "models": models}
     path = Path(path)
     path.write_text(json.dumps(payload, indent=1, sort_keys=True) + "\n", encoding="utf-8")

@@ -203,14 +203,27 @@ def _numbers(p: Mapping) -> dict[str, Fraction]:
     return {k: Fraction(repr(float(v))) for k, v in zip(names, p["lengths"])}
 
 
-# The symbolic results are derived once per arm and point (`derived_models` ships them, as sympy
-# and as exact terms); a variant's lengths are substituted into the terms and the result printed
-# by `trig_polynomials`, so neither the answer key nor the question needs sympy.
+# The symbolic results are derived once per arm and point and shipped as sympy prints them
+# (`derived_models.printed`); a variant's lengths are substituted into their exact terms and the
+# result printed by `trig_polynomials`, so neither the answer key nor the question needs sympy.
+
+
+_TERMS: dict[str, tp.Polynomial | tp.Matrix] = {}
+
+
+def _terms(key: str, derive: Callable) -> tp.Polynomial | tp.Matrix:
+    """The shipped result under `key` as exact terms (derived and printed now where the file lacks it).
+    Kept for the process: not to be changed in place."""
+    if key not in _TERMS:
+        text = derived_models.printed(key, derive)
+        assert isinstance(text, str)
+        _TERMS[key] = tp.from_text(text)
+    return _TERMS[key]
 
 
 def _full_jacobian(arm: str, link: int) -> tp.Matrix:
     """The 6 x n Jacobian of the end of `link`, lengths as the notes' symbols."""
-    found = derived_models.terms(f"jacobian/{arm}/{link}", functools.partial(_derive_full_jacobian, arm, link))
+    found = _terms(f"jacobian/{arm}/{link}", functools.partial(_derive_full_jacobian, arm, link))
     assert isinstance(found, list)
     return found
 
@@ -223,7 +236,7 @@ def _derive_full_jacobian(arm: str, link: int) -> sympy.Matrix:
 def _coordinates(arm: str, link: int, rows: tuple) -> list[tp.Polynomial]:
     """The coordinates the question gives for direct differentiation: position of the point, and α if asked
     (lengths as the notes' symbols)."""
-    origin = derived_models.terms(f"point/{arm}/{link}", functools.partial(_derive_point, arm, link))
+    origin = _terms(f"point/{arm}/{link}", functools.partial(_derive_point, arm, link))
     assert isinstance(origin, list)
     values = {"vx": origin[0][0], "vy": origin[1][0], "vz": origin[2][0]}
     if ARMS[arm]["angle"]:
@@ -800,7 +813,7 @@ _SINGULAR_ARMS = ("planar-2r", "elbow")
 
 def _condition(arm: str) -> tp.Polynomial:
     """det of the square position Jacobian with symbolic lengths (shipped: the symbolic determinant is slow)."""
-    found = derived_models.terms(f"singularity/{arm}", functools.partial(_derive_condition, arm))
+    found = _terms(f"singularity/{arm}", functools.partial(_derive_condition, arm))
     assert isinstance(found, dict)
     return found
 

@@ -263,7 +263,7 @@ def build_notebook(
     if not variants:
         raise ValueError("a notebook needs at least one exercise variant")
     # `specs`: the variants' answers, where the caller has them already (`assign` does)
-    # (a notebook shows no wrong answers: the mistakes are not evaluated)
+    # (the cells show no mistake: without them, a symbolic variant is built without sympy)
     specs = [v.answers(mistakes=False) for v in variants] if specs is None else [list(group) for group in specs]
     if points is not None:
         specs = [[dataclasses.replace(s, points=p) for s, p in zip(group, ps)] for group, ps in zip(specs, points)]
@@ -471,7 +471,7 @@ def notebook_specs(nb: Mapping) -> dict:
 def solve_notebook(nb: Mapping) -> dict:
     """The reference answers of a notebook's variants: per exercise and by notebook variable."""
     variants = notebook_variants(nb)
-    names = prefixed_names([[s.name for s in v.answers(mistakes=False)] for v in variants])
+    names = prefixed_names([[s.name for s in v.answers()] for v in variants])
     exercises, by_variable = [], {}
     for v, group in zip(variants, names):
         solution = v.solution()
@@ -494,8 +494,8 @@ def fill_notebook(nb: Mapping) -> NotebookNode:
     variants = notebook_variants(nb)
     out = _from_dict(copy.deepcopy(dict(nb)))
     cells = answer_cells(out)
-    names = prefixed_names([[s.name for s in v.answers(mistakes=False)] for v in variants])
-    for group, specs in zip(names, (v.answers(mistakes=False) for v in variants)):
+    names = prefixed_names([[s.name for s in v.answers()] for v in variants])
+    for group, specs in zip(names, (v.answers() for v in variants)):
         for (_, variable), spec in zip(group, specs):
             if variable not in cells:
                 raise NotebookError(f"the notebook has no answer cell for {variable!r}")

@@ -4,10 +4,10 @@ and det J (exercise-side text generation, not a solver).
 
 A polynomial is a dict from a monomial to its nonzero `fractions.Fraction` coefficient; a monomial
 is a tuple of ``(atom, power)`` pairs sorted by atom, an atom the sympy text of a symbol (``q2``,
-``L1``, ``qd3``) or of ``sin``/``cos`` of a symbol or of a sum of symbols (``cos(q2 + q3)``).  The
-symbolic results `derived_models` ships are stored in this form as well (`from_sympy`, at build
-time), so a variant's lengths are substituted (`substitute`), rows differentiated (`differentiate`)
-and multiplied out, and the result printed (`text`, `latex`), in pure Python.
+``L1``, ``qd3``) or of ``sin``/``cos`` of a symbol or of a sum of symbols (``cos(q2 + q3)``): the
+form `sympy_text` reads a printed expression into.  A result `derived_models` ships as printed
+text is read (`from_text`), a variant's lengths substituted (`substitute`), rows differentiated
+(`differentiate`) and multiplied out, and the result printed (`text`, `latex`), in pure Python.
 
 `text` writes what sympy's own printer writes for the expanded polynomial (the same order of terms
 and factors), so an answer key reads as sympy would show it; with ``factor=True`` a factor common
@@ -48,9 +48,7 @@ __all__ = [
     "latex",
     "matrix_text",
     "latex_matrix",
-    "encode",
-    "decode",
-    "from_sympy",
+    "from_text",
     "NotATrigPolynomial",
 ]
 
@@ -324,73 +322,35 @@ def latex_matrix(M: Matrix, *, factor: bool = False) -> str:
     return "\\begin{bmatrix} " + " \\\\ ".join(rows) + " \\end{bmatrix}"
 
 
-# ------------------------------------------------------------ storage and conversion
+# ------------------------------------------------------------ reading
 
 
-def _encode_polynomial(p: Polynomial) -> list[str]:
-    # one string a term: "coefficient * atom * atom**power" (an atom never holds " * ")
-    return [" * ".join([str(c)] + [a if k == 1 else f"{a}**{k}" for a, k in m]) for m, c in sorted(p.items())]
+def _checked(p: Polynomial) -> Polynomial:
+    """`p` with every atom checked (a symbol or sin/cos of a sum of symbols) and written as `text` writes it."""
+    out = []
+    for monomial, coefficient in p.items():
+        atoms = []
+        for atom_text, power in monomial:
+            function, names = _parse(atom_text)
+            atoms.append((_atom_text(function, names), power))
+        out.append((tuple(sorted(atoms)), coefficient))
+    return _collect(out)
 
 
-def _decode_polynomial(data: list[str]) -> Polynomial:
-    terms = []
-    for term in data:
-        coefficient, *factors = term.split(" * ")
-        powers = [f.split("**") for f in factors]
-        monomial = tuple(sorted((f[0], int(f[1]) if len(f) > 1 else 1) for f in powers))
-        for atom_text, _ in monomial:
-            _parse(atom_text)
-        terms.append((monomial, Fraction(coefficient)))
-    return _collect(terms)
+def from_text(printed: str) -> Polynomial | Matrix:
+    """An expression or a Matrix as sympy prints it (`derived_models.printed`), read without sympy
+    (`sympy_text`); raises NotATrigPolynomial where it is not a polynomial of this kind.
 
+    >>> from_text("Matrix([[-q2*sin(q1)], [1]])")
+    [[{(('q2', 1), ('sin(q1)', 1)): Fraction(-1, 1)}], [{(): Fraction(1, 1)}]]
+    """
+    from . import sympy_text
 
-def encode(value: Polynomial | Matrix) -> dict[str, Any]:
-    """JSON-able data of a polynomial or a matrix of them (`decode` reads it back)."""
-    if isinstance(value, dict):
-        return {"polynomial": _encode_polynomial(value)}
-    return {"matrix": [[_encode_polynomial(x) for x in row] for row in value]}
-
-
-def decode(data: Mapping[str, Any]) -> Polynomial | Matrix:
-    if "polynomial" in data:
-        return _decode_polynomial(data["polynomial"])
-    return [[_decode_polynomial(x) for x in row] for row in data["matrix"]]
-
-
-def _from_sympy_expression(expression: Any) -> Polynomial:
-    import sympy
-
-    terms = []
-    for term in sympy.Add.make_args(sympy.expand(expression)):
-        coefficient, rest = term.as_coeff_Mul()
-        if not coefficient.is_Rational:
-            raise NotATrigPolynomial(f"the coefficient of {term} is not a rational number")
-        monomial = []
-        for factor in sympy.Mul.make_args(rest):
-            if factor == 1:
-                continue
-            base, exponent = factor.as_base_exp()
-            if not (exponent.is_Integer and exponent > 0):
-                raise NotATrigPolynomial(f"{factor} is not a positive integer power")
-            if isinstance(base, sympy.Symbol):
-                atom_text = _atom_text(None, [base.name])
-            elif isinstance(base, (sympy.sin, sympy.cos)) and all(
-                isinstance(s, sympy.Symbol) for s in sympy.Add.make_args(base.args[0])
-            ):
-                atom_text = _atom_text(type(base).__name__, [s.name for s in sympy.Add.make_args(base.args[0])])
-            else:
-                raise NotATrigPolynomial(f"{base} is not a symbol or sin/cos of a sum of symbols")
-            if atom_text != sympy.sstr(base):
-                raise NotATrigPolynomial(f"{base} prints as {sympy.sstr(base)}, not {atom_text}")
-            monomial.append((atom_text, int(exponent)))
-        terms.append((tuple(sorted(monomial)), Fraction(int(coefficient.p), int(coefficient.q))))
-    return _collect(terms)
-
-
-def from_sympy(value: Any) -> Polynomial | Matrix:
-    """A sympy expression or matrix as polynomials (raises NotATrigPolynomial where it is not one)."""
-    import sympy
-
-    if isinstance(value, sympy.MatrixBase):
-        return [[_from_sympy_expression(x) for x in row] for row in value.tolist()]
-    return _from_sympy_expression(sympy.sympify(value))
+    try:
+        try:
+            rows = sympy_text.entries(printed)
+        except sympy_text.UnsupportedExpression:
+            return _checked(sympy_text.polynomial(printed))
+        return [[_checked(sympy_text.polynomial(entry)) for entry in row] for row in rows]
+    except sympy_text.UnsupportedExpression as error:
+        raise NotATrigPolynomial(str(error)) from None

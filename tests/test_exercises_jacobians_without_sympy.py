@@ -55,6 +55,18 @@ def test_solve_and_new_exercise_never_import_sympy(tmp_path):
     assert len(list(tmp_path.glob("*.ipynb"))) == notebooks
 
 
+def test_the_terms_read_from_the_printed_records_are_the_shipped_results():
+    keys = [key for key in derived_models.derivations() if key.startswith(("jacobian/", "point/", "singularity/"))]
+    assert len(keys) == 2 * sum(len(spec["rows"]) for spec in ARMS.values()) + 2
+    rng = random.Random(4)
+    for key in keys:
+        shipped = derived_models.shipped(key)
+        terms = jacobians._terms(key, lambda: pytest.fail("a shipped key is derived again"))
+        text = tp.matrix_text(terms) if isinstance(terms, list) else tp.text(terms)
+        names = sorted(str(s) for s in shipped.free_symbols) or ["q1"]
+        _same_at_random_values(text, shipped, names, rng)
+
+
 # ------------------------------------------------------------ the sympy path, as it was
 
 
@@ -89,8 +101,11 @@ def _sympy_velocity(p, link):
 
 
 def _same_at_random_values(text, expected, names, rng):
-    value = sympy.Matrix(sympy.sympify(text, locals={n: sympy.Symbol(n) for n in names}))
-    expected = sympy.Matrix(expected)
+    def matrix(x):
+        return sympy.Matrix(x) if hasattr(x, "shape") else sympy.Matrix([x])
+
+    value = matrix(sympy.sympify(text, locals={n: sympy.Symbol(n) for n in names}))
+    expected = matrix(expected)
     assert value.shape == expected.shape
     assert value.free_symbols <= {sympy.Symbol(n) for n in names}
     symbols = [sympy.Symbol(n) for n in names]
@@ -202,8 +217,8 @@ def test_missing_records_fall_back_to_the_sympy_derivation(monkeypatch):
     expected_det = JACOBIAN_SINGULARITY.variant(params={"arm": "planar-2r", "lengths": [0.8, 0.5], "q2": 0}).solution()
     monkeypatch.setattr(derived_models, "_shipped_data", lambda: {})
     monkeypatch.setattr(derived_models, "_CACHE", {})
-    monkeypatch.setattr(derived_models, "_TERMS_CACHE", {})
+    monkeypatch.setattr(jacobians, "_TERMS", {})
     assert JACOBIAN_SYMBOLIC.variant(ref="example-3.1").solution() == expected_J
     params = {"arm": "planar-2r", "lengths": [0.8, 0.5], "q2": 0}
     assert JACOBIAN_SINGULARITY.variant(params=params).solution() == expected_det
-    assert set(derived_models._TERMS_CACHE) == {"point/planar-rp/2", "jacobian/planar-rp/2", "singularity/planar-2r"}
+    assert set(jacobians._TERMS) == {"point/planar-rp/2", "jacobian/planar-rp/2", "singularity/planar-2r"}

@@ -40,6 +40,11 @@ def random_expressions(count: int, seed: int = 1):
         yield sp.expand(e)
 
 
+def read(expression):
+    """The polynomial of a sympy expression or matrix, read from its printed text as the exercises do."""
+    return tp.from_text(sp.sstr(expression))
+
+
 def same(a, b) -> bool:
     return sp.expand(sp.sympify(a) - sp.sympify(b)) == 0
 
@@ -47,32 +52,32 @@ def same(a, b) -> bool:
 def test_text_and_latex_are_what_sympy_prints():
     # what keeps an answer key readable: the expanded form reads as sympy would print it
     for e in random_expressions(400):
-        p = tp.from_sympy(e)
+        p = read(e)
         assert tp.text(p) == sp.sstr(e)
         assert tp.latex(p) == sp.latex(e)
 
 
 def test_factored_text_is_the_same_expression():
     for e in random_expressions(300, seed=2):
-        p = tp.from_sympy(e)
+        p = read(e)
         assert same(tp.text(p, factor=True), e)
 
 
 def test_factor_takes_out_the_common_factor_and_sign():
     L2, L3, q1, q2, q3 = sp.symbols("L2 L3 q1 q2 q3")
     e = -(L2 * sp.cos(q2) + L3 * sp.cos(q2 + q3)) * sp.sin(q1)
-    p = tp.from_sympy(e)
+    p = read(e)
     assert tp.text(p, factor=True) == "-(L2*cos(q2) + L3*cos(q2 + q3))*sin(q1)"
     assert tp.latex(p, factor=True) == (
         "- \\left(L_{2} \\cos{\\left(q_{2} \\right)} + L_{3} \\cos{\\left(q_{2} + q_{3} \\right)}\\right) "
         "\\sin{\\left(q_{1} \\right)}"
     )
-    assert tp.text(tp.from_sympy(-L2 * sp.sin(q1) - L3 * sp.sin(q2)), factor=True) == "-L2*sin(q1) - L3*sin(q2)"
+    assert tp.text(read(-L2 * sp.sin(q1) - L3 * sp.sin(q2)), factor=True) == "-L2*sin(q1) - L3*sin(q2)"
 
 
 def test_differentiate_is_sympys_derivative():
     for e in random_expressions(300, seed=3):
-        p = tp.from_sympy(e)
+        p = read(e)
         for q in Q:
             assert same(tp.text(tp.differentiate(p, q.name)), sp.diff(e, q))
 
@@ -81,7 +86,7 @@ def test_substitute_and_rename_are_sympys():
     L1, L2, a2 = sp.symbols("L1 L2 a2")
     values = {"L1": Fraction(57, 100), "L2": Fraction(-3, 2)}
     for e in random_expressions(200, seed=4):
-        p = tp.from_sympy(e)
+        p = read(e)
         substituted = e.xreplace({L1: sp.Rational(57, 100), L2: sp.Rational(-3, 2)})
         assert same(tp.text(tp.substitute(p, values)), substituted)
         assert same(tp.text(tp.rename(p, {"a2": "L2", "q1": "q3"})), e.xreplace({a2: L2, Q[0]: Q[2]}))
@@ -90,7 +95,7 @@ def test_substitute_and_rename_are_sympys():
 def test_evaluate_is_the_lambdified_expression():
     rng = np.random.default_rng(5)
     for e in random_expressions(100, seed=5):
-        p = tp.from_sympy(e)
+        p = read(e)
         values = rng.uniform(-2, 2, (len(SYMBOLS), 7))
         expected = np.broadcast_to(sp.lambdify(SYMBOLS, e, modules="numpy")(*values), (7,))
         np.testing.assert_allclose(
@@ -98,19 +103,22 @@ def test_evaluate_is_the_lambdified_expression():
         )
 
 
-def test_encode_round_trip_and_matrices():
+def test_matrices_are_read_from_sympys_padded_text_and_printed_on_one_line():
     M = sp.Matrix([[e for e in random_expressions(3, seed=6)], [0, 1, -sp.Rational(1, 2)]])
-    terms = tp.from_sympy(M)
-    assert tp.decode(tp.encode(terms)) == terms
-    p = tp.from_sympy(next(random_expressions(1, seed=7)))
-    assert tp.decode(tp.encode(p)) == p
+    assert "\n" in sp.sstr(M)
+    terms = read(M)
     assert tp.matrix_text(terms) == "Matrix(" + sp.sstr(M.tolist()) + ")"
     assert (sp.sympify(tp.matrix_text(terms)) - M).expand() == sp.zeros(2, 3)
+    factored = sp.Matrix([[-(SYMBOLS[6] * sp.cos(Q[1]) + SYMBOLS[7] * sp.cos(Q[1] + Q[2])) * sp.sin(Q[0])]])
+    assert tp.matrix_text(read(factored), factor=True) == "Matrix([[-(L2*cos(q2) + L3*cos(q2 + q3))*sin(q1)]])"
 
 
 @pytest.mark.parametrize(
-    "expression", ["sqrt(q1)", "sin(2*q1)", "sin(q1)**(-1)", "tan(q1)", "sin(q1 - q2)", "pi*q1", "sin(sin(q1))"]
+    "expression",
+    ["sqrt(q1)", "sin(2*q1)", "sin(q1)**(-1)", "tan(q1)", "sin(q1 - q2)", "sin(sin(q1))", "1/q1", "q1**q2", "q1 < 2"],
 )
 def test_what_is_not_a_trigonometric_polynomial_is_refused(expression):
     with pytest.raises(tp.NotATrigPolynomial):
-        tp.from_sympy(sp.sympify(expression))
+        tp.from_text(expression)
+    with pytest.raises(tp.NotATrigPolynomial):
+        tp.from_text(f"Matrix([[q1, {expression}]])")

@@ -2,7 +2,8 @@
 
 - ``encoder.py`` runs in the student's kernel. It is a real module (linted, type-checked,
   covered by tests that run it in-process), but the grader never imports it there: it is
-  read as text and sent as the source of a cell (``decode.extraction_code``).
+  read as text and sent as the source of a cell (``decode.extraction_code``), or compiled
+  once by the kernel zygote for every kernel it forks (``decode.wire_module_name``).
 - ``decode.py`` runs in the grader: it builds that cell (requests, budgets, a fresh nonce)
   and reads the one result line back under budgets fixed before decoding.
 
@@ -35,6 +36,7 @@ array([0.5, nan])
 """
 
 from .decode import (
+    ENCODER_MISSING,
     ERROR_CODES,
     RESULT_MARKER,
     Budgets,
@@ -51,9 +53,11 @@ from .decode import (
     new_nonce,
     parse_extraction_output,
     validate_requests,
+    wire_module_name,
 )
 
 __all__ = [
+    "ENCODER_MISSING",
     "ERROR_CODES",
     "RESULT_MARKER",
     "Budgets",
@@ -70,4 +74,5 @@ __all__ = [
     "new_nonce",
     "parse_extraction_output",
     "validate_requests",
+    "wire_module_name",
 ]
