@@ -136,6 +136,16 @@ def _make_pool(executor: str, scheduler: str | None, fork: bool):
     raise PipelineError(f"--executor must be local or dask, got {executor!r}")
 
 
+def _start_zygote_early(paths: list, executor: str, fork: bool) -> None:
+    """Start the kernel zygote now where kernels will run here: its imports (the longest step of
+    grading one file) then run while the inputs are checked and the notebooks read. A bad input
+    stops it with the process."""
+    if executor == "local" and any(Path(path).exists() for path in paths):
+        from .kernels.executor import prestart
+
+        prestart(fork)
+
+
 def grade(
     paths: Iterable[str | os.PathLike],
     *,
@@ -162,13 +172,8 @@ def grade(
     times (file, submitted_at).  Everything is checked before any notebook runs: a bad input
     raises and nothing is written.
     """
-    from .kernels.executor import prestart
-
     paths = list(paths)
-    if executor == "local" and any(Path(path).exists() for path in paths):
-        # The zygote's imports (the longest step of grading one file) run while the
-        # inputs are checked and the notebooks read; a bad input stops it with the process.
-        prestart(fork)
+    _start_zygote_early(paths, executor, fork)
     from .gradebook import Gradebook
     from .pipeline import (
         PipelineError,
