@@ -784,3 +784,21 @@ def test_a_notebook_that_removes_the_preloaded_encoder_is_still_read():
     result = execute_notebook(nb, [{"name": "R", "encoding": {"type": "numeric"}}], LIMITS)
     assert result.status == "graded", result.reason
     assert decode_value(result.answers["R"]["value"]) == [[1.0, 0.5]]
+
+
+def test_forked_kernels_have_no_debugger_but_may_import_debugpy(kernels):
+    """ipykernel's optional debugger is left out of grading kernels (the zygote does not import
+    debugpy for them); a student's own `import debugpy` still works where it is installed."""
+    _, client = kernels.start()
+    found = kernels.ask(
+        client,
+        "import json, importlib.util, sys\n"
+        "import ipykernel.debugger as d\n"
+        "state = [d._is_debugpy_available, hasattr(get_ipython().kernel, 'debugger'), 'debugpy' in sys.modules]\n"
+        "if importlib.util.find_spec('debugpy') is not None:\n"
+        "    import debugpy\n"
+        "    state.append(bool(debugpy.__version__))\n"
+        "print(json.dumps(state))",
+    )
+    assert found[:3] == [False, False, False]
+    assert found[3:] in ([], [True])

@@ -718,10 +718,20 @@ def _prepare(preload, known_modules, wire_source=""):
     """
     import threading
 
-    _preload(["ipykernel.kernelapp", "ipykernel.ipkernel", "IPython.core.interactiveshell"])
-    preload = _preload(preload)
-    modules = known_modules if known_modules else _modules_of_a_kernel()
-    _preload(modules)
+    # A grading kernel has no debugger: while the zygote imports, debugpy reads as not
+    # installed, so ipykernel leaves its optional debugger out (76 ms of imports here, and a
+    # Debugger built by every kernel); a student's own `import debugpy` works as anywhere.
+    blocked = "debugpy" not in sys.modules
+    if blocked:
+        sys.modules["debugpy"] = None
+    try:
+        _preload(["ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger", "IPython.core.interactiveshell"])
+        preload = _preload(preload)
+        modules = known_modules if known_modules else _modules_of_a_kernel()
+        _preload(modules)
+    finally:
+        if blocked and "debugpy" in sys.modules and sys.modules["debugpy"] is None:
+            del sys.modules["debugpy"]
     wire = _preload_wire(wire_source)
     if threading.active_count() != 1:  # forking a threaded process would be unsafe
         raise RuntimeError(f"the zygote has {threading.active_count()} threads after its imports")
