@@ -27,10 +27,24 @@ from __future__ import annotations
 
 import ast
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from fractions import Fraction
 
-__all__ = ["UnsupportedExpression", "entries", "matrix_text", "substitute", "names_of", "polynomial"]
+__all__ = [
+    "UnsupportedExpression",
+    "Polynomial",
+    "entries",
+    "matrix_text",
+    "substitute",
+    "names_of",
+    "polynomial",
+    "constant",
+    "add",
+    "multiply",
+    "scale",
+    "collect",
+    "times",
+]
 
 # a monomial: sorted ((atom, power), ...); a polynomial: {monomial: coefficient}
 Monomial = tuple[tuple[str, int], ...]
@@ -98,45 +112,46 @@ def names_of(text: str) -> list[str]:
 
 
 # ------------------------------------------------------------------ polynomial arithmetic
+# The one algebra of this form; trig_polynomials builds its substitution, derivatives and
+# sympy-identical printing on it.
 
 
-def _constant(c: Fraction) -> Polynomial:
-    return {(): c} if c else {}
+def constant(value: int | Fraction) -> Polynomial:
+    """The number `value` as a polynomial (the empty one for zero)."""
+    value = Fraction(value)
+    return {(): value} if value else {}
 
 
-def _add(a: Polynomial, b: Polynomial, sign: int = 1) -> Polynomial:
-    out = dict(a)
-    for m, c in b.items():
-        total = out.get(m, Fraction(0)) + sign * c
-        if total:
-            out[m] = total
-        else:
-            out.pop(m, None)
-    return out
+def collect(terms: Iterable[tuple[Monomial, Fraction]]) -> Polynomial:
+    """The polynomial of these (monomial, coefficient) terms, like terms added and zeros dropped."""
+    out: Polynomial = {}
+    for monomial, coefficient in terms:
+        out[monomial] = out.get(monomial, Fraction(0)) + coefficient
+    return {m: c for m, c in out.items() if c}
 
 
-def _multiply_monomials(a: Monomial, b: Monomial) -> Monomial:
+def add(*polynomials: Polynomial) -> Polynomial:
+    return collect(term for p in polynomials for term in p.items())
+
+
+def times(a: Monomial, b: Monomial) -> Monomial:
+    """The product of two monomials (sorted by atom)."""
     powers = dict(a)
-    for atom, k in b:
-        powers[atom] = powers.get(atom, 0) + k
+    for atom_text, power in b:
+        powers[atom_text] = powers.get(atom_text, 0) + power
     return tuple(sorted(powers.items()))
 
 
-def _multiply(a: Polynomial, b: Polynomial) -> Polynomial:
-    out: Polynomial = {}
-    for ma, ca in a.items():
-        for mb, cb in b.items():
-            m = _multiply_monomials(ma, mb)
-            total = out.get(m, Fraction(0)) + ca * cb
-            if total:
-                out[m] = total
-            else:
-                out.pop(m, None)
-    return out
+def multiply(a: Polynomial, b: Polynomial) -> Polynomial:
+    return collect((times(ma, mb), ca * cb) for ma, ca in a.items() for mb, cb in b.items())
 
 
-def _scale(a: Polynomial, c: Fraction) -> Polynomial:
+def scale(a: Polynomial, c: Fraction | int) -> Polynomial:
     return {m: v * c for m, v in a.items()} if c else {}
+
+
+def _add(a: Polynomial, b: Polynomial, sign: int = 1) -> Polynomial:
+    return add(a, scale(b, sign))
 
 
 def _is_constant(a: Polynomial) -> bool:
@@ -155,19 +170,19 @@ _ONE: Polynomial = {(): Fraction(1)}
 def _q_add(a: Quotient, b: Quotient, sign: int = 1) -> Quotient:
     if a[1] == b[1]:
         return _add(a[0], b[0], sign), a[1]
-    return _add(_multiply(a[0], b[1]), _multiply(b[0], a[1]), sign), _multiply(a[1], b[1])
+    return _add(multiply(a[0], b[1]), multiply(b[0], a[1]), sign), multiply(a[1], b[1])
 
 
 def _q_multiply(a: Quotient, b: Quotient) -> Quotient:
-    return _multiply(a[0], b[0]), _multiply(a[1], b[1])
+    return multiply(a[0], b[0]), multiply(a[1], b[1])
 
 
 def _q_divide(a: Quotient, b: Quotient) -> Quotient:
     if not b[0]:
         raise UnsupportedExpression("division by zero")
     if _is_constant(b[0]) and _is_constant(b[1]):
-        return _scale(a[0], _constant_of(b[1]) / _constant_of(b[0])), a[1]
-    return _multiply(a[0], b[1]), _multiply(a[1], b[0])
+        return scale(a[0], _constant_of(b[1]) / _constant_of(b[0])), a[1]
+    return multiply(a[0], b[1]), multiply(a[1], b[0])
 
 
 def _q_power(a: Quotient, k: int) -> Quotient:
@@ -181,16 +196,16 @@ def _q_power(a: Quotient, k: int) -> Quotient:
 
 def _evaluate(node: ast.expr, values: Mapping[str, Fraction]) -> Quotient:
     if isinstance(node, ast.Constant) and isinstance(node.value, int) and not isinstance(node.value, bool):
-        return _constant(Fraction(node.value)), _ONE
+        return constant(Fraction(node.value)), _ONE
     if isinstance(node, ast.Constant) and isinstance(node.value, float):
-        return _constant(Fraction(repr(node.value))), _ONE
+        return constant(Fraction(repr(node.value))), _ONE
     if isinstance(node, ast.Name):
         if node.id in values:
-            return _constant(Fraction(values[node.id])), _ONE
+            return constant(Fraction(values[node.id])), _ONE
         return {((node.id, 1),): Fraction(1)}, _ONE
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
         inner = _evaluate(node.operand, values)
-        return (_scale(inner[0], Fraction(-1)), inner[1]) if isinstance(node.op, ast.USub) else inner
+        return (scale(inner[0], Fraction(-1)), inner[1]) if isinstance(node.op, ast.USub) else inner
     if isinstance(node, ast.BinOp):
         left, right = _evaluate(node.left, values), node.right
         if isinstance(node.op, ast.Pow):
@@ -217,7 +232,7 @@ def _evaluate(node: ast.expr, values: Mapping[str, Fraction]) -> Quotient:
         argument = _evaluate(node.args[0], values)
         if not _is_constant(argument[1]):
             raise UnsupportedExpression(f"a quotient inside a call: {ast.unparse(node)}")
-        body = _scale(argument[0], 1 / _constant_of(argument[1]))
+        body = scale(argument[0], 1 / _constant_of(argument[1]))
         if _is_constant(body):
             raise UnsupportedExpression(f"a call of a number: {ast.unparse(node)}")
         return {((f"{node.func.id}({_polynomial_text(body)})", 1),): Fraction(1)}, _ONE
@@ -273,12 +288,12 @@ def _quotient_text(q: Quotient) -> str:
     if not numerator:
         return "0"
     if _is_constant(denominator):
-        return _polynomial_text(_scale(numerator, 1 / _constant_of(denominator)))
+        return _polynomial_text(scale(numerator, 1 / _constant_of(denominator)))
     # whole, coprime coefficients above and below, and the number p/q they share in front
-    scale = _content(denominator)
-    denominator, numerator = _scale(denominator, scale), _scale(numerator, scale)
+    common = _content(denominator)
+    denominator, numerator = scale(denominator, common), scale(numerator, common)
     whole = _content(numerator)
-    numerator, number = _scale(numerator, whole), 1 / whole
+    numerator, number = scale(numerator, whole), 1 / whole
     if numerator == _ONE:
         top = str(number.numerator)
     else:
@@ -324,4 +339,4 @@ def polynomial(text: str) -> Polynomial:
     numerator, denominator = _evaluate(_parse(text), {})
     if not _is_constant(denominator):
         raise UnsupportedExpression(f"a symbol in a denominator: {text[:80]!r}")
-    return _scale(numerator, 1 / _constant_of(denominator))
+    return scale(numerator, 1 / _constant_of(denominator))

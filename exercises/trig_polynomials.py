@@ -33,6 +33,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from fractions import Fraction
 from typing import Any
 
+from .sympy_text import Polynomial, add, collect, constant, multiply, times
+
+# the algebra (add, constant, multiply, collect, times) is sympy_text's, the one of this polynomial form
+
 __all__ = [
     "Polynomial",
     "Matrix",
@@ -53,7 +57,6 @@ __all__ = [
 ]
 
 Monomial = tuple[tuple[str, int], ...]
-Polynomial = dict[Monomial, Fraction]
 Matrix = list[list[Polynomial]]
 
 _FUNCTIONS = {"sin": 20, "cos": 21}  # sympy's class order of the two functions (sin sorts first)
@@ -104,36 +107,9 @@ def _atom_text(function: str | None, names: Iterable[str]) -> str:
 # ------------------------------------------------------------ algebra
 
 
-def constant(value: int | Fraction) -> Polynomial:
-    value = Fraction(value)
-    return {(): value} if value else {}
-
-
 def atom(atom_text: str, power: int = 1) -> Polynomial:
     _parse(atom_text)
     return {((atom_text, power),): Fraction(1)}
-
-
-def _collect(terms: Iterable[tuple[Monomial, Fraction]]) -> Polynomial:
-    out: Polynomial = {}
-    for monomial, coefficient in terms:
-        out[monomial] = out.get(monomial, Fraction(0)) + coefficient
-    return {m: c for m, c in out.items() if c}
-
-
-def add(*polynomials: Polynomial) -> Polynomial:
-    return _collect(term for p in polynomials for term in p.items())
-
-
-def _times(a: Monomial, b: Monomial) -> Monomial:
-    powers = dict(a)
-    for atom_text, power in b:
-        powers[atom_text] = powers.get(atom_text, 0) + power
-    return tuple(sorted(powers.items()))
-
-
-def multiply(a: Polynomial, b: Polynomial) -> Polynomial:
-    return _collect((_times(ma, mb), ca * cb) for ma, ca in a.items() for mb, cb in b.items())
 
 
 def substitute(p: Polynomial, values: Mapping[str, Fraction]) -> Polynomial:
@@ -150,7 +126,7 @@ def substitute(p: Polynomial, values: Mapping[str, Fraction]) -> Polynomial:
                     raise NotATrigPolynomial(f"cannot substitute a number inside {atom_text}")
                 kept.append((atom_text, power))
         terms.append((tuple(kept), coefficient))
-    return _collect(terms)
+    return collect(terms)
 
 
 def rename(p: Polynomial, names: Mapping[str, str]) -> Polynomial:
@@ -160,7 +136,7 @@ def rename(p: Polynomial, names: Mapping[str, str]) -> Polynomial:
         function, symbols = _parse(atom_text)
         return _atom_text(function, (names.get(s, s) for s in symbols))
 
-    return _collect((tuple(sorted((renamed(a), k) for a, k in m)), c) for m, c in p.items())
+    return collect((tuple(sorted((renamed(a), k) for a, k in m)), c) for m, c in p.items())
 
 
 def differentiate(p: Polynomial, variable: str) -> Polynomial:
@@ -175,11 +151,11 @@ def differentiate(p: Polynomial, variable: str) -> Polynomial:
             rest = monomial[:i] + (((atom_text, power - 1),) if power > 1 else ()) + monomial[i + 1 :]
             factor = Fraction(power * inner)
             if function == "sin":
-                rest = _times(rest, ((_atom_text("cos", names), 1),))
+                rest = times(rest, ((_atom_text("cos", names), 1),))
             elif function == "cos":
-                rest, factor = _times(rest, ((_atom_text("sin", names), 1),)), -factor
+                rest, factor = times(rest, ((_atom_text("sin", names), 1),)), -factor
             terms.append((rest, coefficient * factor))
-    return _collect(terms)
+    return collect(terms)
 
 
 def evaluate(p: Polynomial, values: Mapping[str, Any]) -> Any:
@@ -334,7 +310,7 @@ def _checked(p: Polynomial) -> Polynomial:
             function, names = _parse(atom_text)
             atoms.append((_atom_text(function, names), power))
         out.append((tuple(sorted(atoms)), coefficient))
-    return _collect(out)
+    return collect(out)
 
 
 def from_text(printed: str) -> Polynomial | Matrix:
