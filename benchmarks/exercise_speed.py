@@ -7,7 +7,10 @@ same run) is the figure.  The target is at most 0.5 CPU-s beyond interpreter sta
 exercise.  Prints one JSON line: the baseline, the slowest five of each command, how many
 exercises miss the target and, with ``--all``, every figure.
 
-    python benchmarks/exercise_speed.py [--seed 7] [--runs 1] [--only ID ...] [--all]
+    python benchmarks/exercise_speed.py [--seed 7] [--runs 1] [--only ID ...] [--textbook] [--all]
+
+With ``--textbook`` each textbook variant (``solve example-11.3``) is measured as well, named
+``<exercise> <reference>`` in the figures.
 
 Byte-code caching is on for the measured commands (a temporary PYTHONPYCACHEPREFIX), as an
 installed robocourse has it; each command is run once before it is measured, so its caches
@@ -52,12 +55,24 @@ def exercise_ids() -> list[str]:
     return [entry.id for entry in entries()]
 
 
+def textbook_refs(ids: list[str]) -> dict[str, str]:
+    """The textbook variants of these exercises: reference (what `solve` takes) -> exercise id."""
+    from robocourse.exercises.catalogue import entries
+
+    return {ref: entry.id for entry in entries() if entry.id in ids for ref in entry.refs}
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=7, help="the variant's seed")
     parser.add_argument("--runs", type=int, default=1, help="measured runs per command (the least CPU is kept)")
     parser.add_argument("--only", nargs="*", help="these exercise ids only")
     parser.add_argument("--all", action="store_true", help="print every exercise's figures")
+    parser.add_argument(
+        "--textbook",
+        action="store_true",
+        help="also measure every textbook variant (the notes' worked examples and tutorials), each as its reference",
+    )
     args = parser.parse_args(argv)
     ids = args.only or exercise_ids()
     cli = [sys.executable, "-m", "robocourse.cli.main"]
@@ -73,6 +88,14 @@ def main(argv: list[str] | None = None) -> dict:
                 [*cli, "new-exercise", exercise, "--seed", str(args.seed), "-o", notebook], env, work, args.runs
             )
             figures[exercise] = {"solve": round(solve - baseline, 3), "new_exercise": round(new - baseline, 3)}
+        for ref, exercise in (textbook_refs(ids) if args.textbook else {}).items():
+            solve = best_cpu([*cli, "solve", ref], env, work, args.runs)
+            notebook = os.path.join(work, f"{ref}.ipynb")
+            new = best_cpu([*cli, "new-exercise", ref, "-o", notebook], env, work, args.runs)
+            figures[f"{exercise} {ref}"] = {
+                "solve": round(solve - baseline, 3),
+                "new_exercise": round(new - baseline, 3),
+            }
 
     def slowest(command: str) -> list[dict]:
         ranked = sorted(figures.items(), key=lambda item: -item[1][command])[:5]
@@ -82,7 +105,8 @@ def main(argv: list[str] | None = None) -> dict:
     report = {
         "benchmark": "exercise_speed",
         "seed": args.seed,
-        "exercises": len(figures),
+        "exercises": len(ids),
+        "textbook_variants": len(figures) - len(ids),
         "interpreter_start_cpu_s": round(baseline, 3),
         "slowest_solve": slowest("solve"),
         "slowest_new_exercise": slowest("new_exercise"),

@@ -114,7 +114,9 @@ def _small_solve(m: Sequence[float], r: Sequence[float]) -> list[float] | None:
         e, g = r
         det = a * d - b * c
         if (
-            all(math.isfinite(v) for v in (a, b, c, d, e, g))
+            math.isfinite(
+                a + b + c + d + e + g
+            )  # a nan or an inf among them (or an overflow: the general solver decides)
             and a >= 0
             and d >= 0
             and det > 1e-12 * max(abs(a), tiny) * max(abs(d), tiny)
