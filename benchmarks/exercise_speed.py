@@ -16,11 +16,13 @@ Byte-code caching is on for the measured commands (a temporary PYTHONPYCACHEPREF
 installed robocourse has it; each command is run once before it is measured, so its caches
 (byte code, and whatever robocourse keeps on disk) are warm, as for a student's second call.
 
-Measured on the shared 2-core machine (load 9-12; CPU-s, so the load inflates them somewhat):
-41 of 51 exercises within the target (33 before the lazy imports, the shipped determinants and
-generalised inputs, and the nbformat-free notebook writer).  Every numeric exercise takes
-0.21-0.29 CPU-s; the ten over it have sympy expressions as answers or mistakes (importing sympy
-is 0.3 CPU-s alone) or, forward-dynamics-simulation, integrate with scipy (0.5 CPU-s to import).
+Measured on the 2-core machine, quiet (load 1.5): every one of the 51 exercises and of their
+52 textbook variants within the target; the slowest, forward-dynamics-simulation's example-11.3
+(a ten-second two-link simulation), 0.44-0.49 CPU-s, every other one 0.21-0.36. Before the
+symbolic exercises read their shipped derivations as text (``derived_models.printed``,
+``sympy_text``, ``trig_polynomials``), the simulations used the shipped numeric equations and
+``solutions.ode``, and adjugate-inverse used ``fractions``, ten exercises took 0.6-2.1 CPU-s,
+every one of them importing sympy (0.3 CPU-s alone) or scipy's integrator (0.5).
 """
 
 from __future__ import annotations

@@ -19,13 +19,14 @@ is reported but cannot hold (other processes are busy too); the JSON says which 
 
     python benchmarks/grade_cpu.py --n 100 --jobs 2
 
-Measured on the shared 2-core development machine, busy (2 cores busy before the run, load
-average 15 -> 27, so /proc/stat's cross-check could not hold), --n 100 --jobs 2: grade 0.180
-CPU-s per notebook, 0.105 of it the kernels' own, against 0.64 for plain nbclient: 3.6x less
-CPU (target 10x), 10x the wall time. Before one zygote served the whole run it was 0.21.
-With ``--jobs 1`` the zygote lives in the ``grade`` process itself; it is stopped and reaped
-at exit so that its CPU and its kernels' reach this count (earlier it was not, and a
-``--jobs 1`` run counted about a third of its CPU).
+Measured on the 2-core development machine, quiet (load 0.5 before the run, /proc/stat's
+cross-check within 0.7 %), --n 100 --jobs 2: grade 0.135 CPU-s per notebook, 0.073 of it the
+kernels' own, against 0.67 for plain nbclient: 5.0x less CPU (target 10x). It was 0.165 (4.0x)
+before the zygote compiled the answer encoder once for all its kernels and left ipykernel's
+debugger out, 0.21 before one zygote served the whole run. With ``--jobs 1`` the zygote lives
+in the ``grade`` process itself; it is stopped and reaped at exit so that its CPU and its
+kernels' reach this count (earlier it was not, and a ``--jobs 1`` run counted about a third of
+its CPU).
 
 Prints one JSON line: CPU-s per notebook of each run, the ratio (baseline / grade, the target
 is 10x), wall ratios, the kernels' share, /proc/stat's figures, the load before and after.
