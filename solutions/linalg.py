@@ -14,6 +14,7 @@ The same steps for integer and `fractions.Fraction` matrices alone, on nested li
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
@@ -110,19 +111,25 @@ def minor(A: object, i: int, j: int) -> sp.ImmutableMatrix:
     return M.extract(rows, cols)
 
 
-def _laplace_determinant(A: sp.ImmutableMatrix) -> sp.Expr:
-    n = A.shape[0]
+def _laplace(rows: Sequence[Sequence[Any]]) -> Any:
+    """Det of a square matrix given by rows of exact entries (`Fraction`s or sympy numbers and
+    expressions alike: it only adds and multiplies them), by cofactor expansion along the first
+    column, as the notes do in Example A.1; a zero entry is skipped, so a triangular-looking
+    column costs one minor only."""
+    n = len(rows)
     if n == 1:
-        return A[0, 0]
+        return rows[0][0]
     if n == 2:
-        return A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-    # Expand along the first column, as the notes do in Example A.1; zero entries are skipped
-    # so a triangular-looking column costs one minor only.
-    total = sp.Integer(0)
+        return rows[0][0] * rows[1][1] - rows[0][1] * rows[1][0]
+    total = rows[0][0] * 0  # a zero of the entries' own kind
     for i in range(n):
-        if A[i, 0] != 0:
-            sub = A.extract([r for r in range(n) if r != i], list(range(1, n)))
-            total += (-1) ** i * A[i, 0] * _laplace_determinant(sub)
+        if rows[i][0] != 0:
+            total += (-1) ** i * rows[i][0] * _laplace([row[1:] for r, row in enumerate(rows) if r != i])
+    return total
+
+
+def _laplace_determinant(A: sp.ImmutableMatrix) -> sp.Expr:
+    total = sp.sympify(_laplace(A.tolist()))
     return sp.expand(total) if total.free_symbols else total
 
 
@@ -248,17 +255,7 @@ def rational_minor(A: object, i: int, j: int) -> RationalMatrix:
 
 
 def _rational_laplace(A: RationalMatrix) -> Fraction:
-    n = len(A)
-    if n == 1:
-        return A[0][0]
-    if n == 2:
-        return A[0][0] * A[1][1] - A[0][1] * A[1][0]
-    total = Fraction(0)
-    for i in range(n):  # along the first column, as `determinant`
-        if A[i][0] != 0:
-            sub = [row[1:] for r, row in enumerate(A) if r != i]
-            total += (-1) ** i * A[i][0] * _rational_laplace(sub)
-    return total
+    return Fraction(_laplace(A))
 
 
 def rational_determinant(A: object) -> Fraction:
