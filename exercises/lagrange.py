@@ -21,7 +21,7 @@ import functools
 import itertools
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
@@ -360,7 +360,7 @@ def _fraction(x) -> Fraction:
     return Fraction(x) if isinstance(x, int) else Fraction(repr(float(x)))
 
 
-def _printed_parts(system: str, data: Mapping, names: tuple[str, ...], inputs_zero: bool = False) -> dict:
+def _printed_parts(system: str, data: Mapping, names: tuple[str, ...]) -> dict:
     """The fields `names` of `system`'s shipped equations of motion, as one-line Matrix strings
     with `data`'s numbers put in and expanded (as printed where there are none), without sympy.
     ``Qf`` is ``Q`` with the `inputs` (motor torques, forces) at zero."""
@@ -376,16 +376,20 @@ def _printed_parts(system: str, data: Mapping, names: tuple[str, ...], inputs_ze
     return out
 
 
-@functools.lru_cache(maxsize=512)
-def _eom_parts(key: str, mistake: str = "") -> dict:
+def _key_parts(system: str, key: str, mistake: str, names: tuple[str, ...], derived: Callable) -> dict:
+    """The answer key from the shipped text (so `solve` and `new-exercise` need no sympy); a named
+    mistake, or a form the text reader does not handle, from `derived(key, mistake)` (sympy)."""
     if not mistake:
         try:
-            # the answer key: from the shipped text, so `solve` and `new-exercise` need no sympy
-            p = json.loads(key)
-            return _printed_parts(p["system"], p["data"], ("M", "C", "G", "Qf"))
+            return _printed_parts(system, json.loads(key)["data"], names)
         except UnsupportedExpression:
-            pass  # a form the text reader does not handle: sympy's
-    return _derived_parts(key, mistake)
+            pass
+    return derived(key, mistake)
+
+
+@functools.lru_cache(maxsize=512)
+def _eom_parts(key: str, mistake: str = "") -> dict:
+    return _key_parts(json.loads(key)["system"], key, mistake, ("M", "C", "G", "Qf"), _derived_parts)
 
 
 @functools.lru_cache(maxsize=512)
@@ -545,13 +549,8 @@ def _height_data_check(p: Mapping) -> None:
 
 @functools.lru_cache(maxsize=256)
 def _height_parts(key: str, mistake: str = "") -> dict:
-    if not mistake:
-        try:
-            # the answer key without sympy: expanded quotients where sympy factors (the same expressions)
-            return _printed_parts("height", json.loads(key)["data"], ("M", "C", "G"))
-        except UnsupportedExpression:
-            pass
-    return _derived_height_parts(key, mistake)
+    # without sympy the key's quotients come out expanded where sympy factors them (the same expressions)
+    return _key_parts("height", key, mistake, ("M", "C", "G"), _derived_height_parts)
 
 
 @functools.lru_cache(maxsize=256)
