@@ -135,9 +135,10 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True,
 
 
 def _modules_cache(python: str) -> Path | None:
-    """Where the list of modules a kernel imports is cached for this interpreter and the
-    libraries it sees now (any install or removal changes a directory's mtime, so the key);
-    None for an interpreter other than this one (its libraries are not ours to list)."""
+    """Where the list of modules a kernel imports is cached for this interpreter, the
+    libraries it sees now (any install or removal changes a directory's mtime, so the key)
+    and the zygote that probes them; None for an interpreter other than this one (its
+    libraries are not ours to list)."""
     if os.path.realpath(python) != os.path.realpath(sys.executable):
         return None
     stamps = []
@@ -145,7 +146,8 @@ def _modules_cache(python: str) -> Path | None:
         with contextlib.suppress(OSError):
             if os.path.isdir(entry):
                 stamps.append((entry, os.stat(entry).st_mtime_ns))
-    key = hashlib.sha256(json.dumps([os.path.realpath(python), sys.version, stamps]).encode()).hexdigest()[:20]
+    probe = hashlib.sha256(ZYGOTE_SOURCE.read_bytes()).hexdigest()
+    key = hashlib.sha256(json.dumps([os.path.realpath(python), sys.version, stamps, probe]).encode()).hexdigest()[:20]
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "robocourse" / f"kernel-modules-{key}.json"
 

@@ -236,12 +236,17 @@ def _become_kernel(request, log_fd):
             raise RuntimeError("no_new_privs is not set")
 
 
+def _fresh_random_streams():
+    """Reseed numpy's global random stream: each kernel a fresh one, as a new process would have."""
+    if "numpy" in sys.modules:
+        sys.modules["numpy"].random.seed()
+
+
 def _run_kernel():
     """Start IPKernelApp as ``python -m ipykernel_launcher -f ... --HistoryManager.enabled=False``
     would, with that command line's configuration given directly: building traitlets'
     argument parser for it was 40 % of a forked kernel's start-up CPU."""
-    if "numpy" in sys.modules:  # a fresh random stream per kernel, as a new process would have
-        sys.modules["numpy"].random.seed()
+    _fresh_random_streams()
     sys.argv = ["ipykernel_launcher", "-f", CONNECTION_FILE, "--HistoryManager.enabled=False"]
     from copy import deepcopy
 
@@ -641,10 +646,13 @@ def _preload(names):
 
 
 def _modules_of_a_kernel():
-    """The modules a kernel imports while it initialises, found by initialising one in a child.
+    """The modules a kernel imports until its first cell runs, found by making one in a child.
 
-    The child runs only this file (no student code), on sockets in the zygote's own /tmp,
-    and exits before serving: its list of modules lets the zygote import them all once.
+    The child runs only this file (no student code), on sockets in the zygote's own /tmp: it
+    initialises a kernel, reseeds as a kernel does, runs an empty cell (IPython imports a few
+    modules on the first one) and exits before serving. Its list of modules lets the zygote
+    import them all once (numpy.random alone, which numpy imports lazily, was 10 ms of every
+    kernel's start).
     """
     reader, writer = os.pipe()
     pid = os.fork()
@@ -671,7 +679,11 @@ def _modules_of_a_kernel():
                 )
             from ipykernel.kernelapp import IPKernelApp
 
-            IPKernelApp.instance().initialize(["-f", "/tmp/probe/kernel.json", "--HistoryManager.enabled=False"])
+            app = IPKernelApp.instance()
+            app.initialize(["-f", "/tmp/probe/kernel.json", "--HistoryManager.enabled=False"])
+            with contextlib.suppress(Exception):
+                _fresh_random_streams()
+                app.shell.run_cell("pass", store_history=False)
             os.write(writer, "\n".join(list(sys.modules)).encode())
         finally:
             os._exit(0)
@@ -708,6 +720,15 @@ def _preload_wire(source):
     return name
 
 
+def _warm_caches():
+    """Fill, once, the caches every kernel fills on its first cell: the tokenizer's compiled
+    pattern (tokenize compiles it lazily; 5 ms a kernel) and IPython's input transformers."""
+    with contextlib.suppress(Exception):
+        from IPython.core.inputtransformer2 import TransformerManager
+
+        TransformerManager().transform_cell("x = 1\n")
+
+
 def _prepare(preload, known_modules, wire_source=""):
     """Import what every kernel needs, once; returns (the preloaded names, the kernel's modules).
 
@@ -733,6 +754,7 @@ def _prepare(preload, known_modules, wire_source=""):
         if blocked and "debugpy" in sys.modules and sys.modules["debugpy"] is None:
             del sys.modules["debugpy"]
     wire = _preload_wire(wire_source)
+    _warm_caches()
     if threading.active_count() != 1:  # forking a threaded process would be unsafe
         raise RuntimeError(f"the zygote has {threading.active_count()} threads after its imports")
     # Everything imported so far moves to the collector's permanent generation: a kernel's
