@@ -54,6 +54,12 @@ usr_write = write_error("/usr/lib/pwned")
 connection_file = sys.argv[sys.argv.index("-f") + 1]
 connection_write = [write_error(os.path.join(os.path.dirname(connection_file), "pwned")),
                     write_error(connection_file, "a")]
+ip = get_ipython()
+shell = [type(ip).__name__, ip.kernel.shell is ip, ip.displayhook.pub_socket is ip.kernel.iopub_socket,
+         ip.display_pub.session is ip.kernel.session, type(ip.compile).__name__, ip.history_manager.enabled,
+         ip.profile_dir.location == os.path.expanduser("~/.ipython/profile_default"),
+         os.path.isdir(ip.profile_dir.location), ip.execution_count,
+         [os.environ.get(name) for name in ("TERM", "CLICOLOR", "PAGER", "GIT_PAGER")]]
 """.replace("SECRET_TEXT", repr(SECRET))
 
 NAMES = [
@@ -75,6 +81,7 @@ NAMES = [
     "usr_writable",
     "usr_write",
     "connection_write",
+    "shell",
 ]
 
 
@@ -146,3 +153,22 @@ def test_limits_are_set_and_the_system_is_read_only(seen):
     assert values["usr_writable"] == 0
     assert values["usr_write"] in ("OSError", "PermissionError")
     assert values["connection_write"] == ["OSError", "OSError"]
+
+
+def test_the_ipython_shell_is_the_kernels_own_on_both_paths(seen):
+    """The zygote builds the shell once and each forked kernel ties it to itself: from inside it
+    reads as the shell a started kernel builds (bound to this kernel's sockets and session,
+    ipykernel's compiler, no history, a profile in the kernel's home, ipykernel's variables)."""
+    values, _, _ = seen
+    assert values["shell"] == [
+        "ZMQInteractiveShell",
+        True,
+        True,
+        True,
+        "XCachingCompiler",
+        False,
+        True,
+        True,
+        1,
+        ["xterm-color", "1", "cat", "cat"],
+    ]

@@ -263,6 +263,10 @@ def _run_kernel():
 
     app.parse_command_line = parse_command_line
     app.initialize(sys.argv[1:])
+    shell = app.kernel.shell
+    if getattr(shell, "kernel", None) is None:  # the zygote's shell (_prebuild_shell): tie it to this kernel
+        shell.kernel, shell.profile_dir = app.kernel, app.profile_dir
+        shell.init_environment()  # the variables it set in the zygote went with the zygote's environment
     app.start()
 
 
@@ -729,6 +733,20 @@ def _warm_caches():
         TransformerManager().transform_cell("x = 1\n")
 
 
+def _prebuild_shell():
+    """Build the kernels' IPython shell once, here, configured as ``_run_kernel`` configures a
+    kernel's: it is a traitlets singleton, so each forked kernel's ``IPythonKernel`` finds it
+    built (``ZMQInteractiveShell.instance``) and only connects it to its own sockets, instead
+    of building one (a quarter of a kernel's start). ``_run_kernel`` ties it to its kernel.
+    The shell holds no student state: it is the same fresh shell in every kernel, by fork."""
+    with contextlib.suppress(Exception):  # without it, each kernel builds its own as usual
+        from ipykernel.compiler import XCachingCompiler
+        from ipykernel.zmqshell import ZMQInteractiveShell
+        from traitlets.config import Config
+
+        ZMQInteractiveShell.instance(config=Config({"HistoryManager": {"enabled": False}}), compiler_class=XCachingCompiler)
+
+
 def _prepare(preload, known_modules, wire_source=""):
     """Import what every kernel needs, once; returns (the preloaded names, the kernel's modules).
 
@@ -755,6 +773,7 @@ def _prepare(preload, known_modules, wire_source=""):
             del sys.modules["debugpy"]
     wire = _preload_wire(wire_source)
     _warm_caches()
+    _prebuild_shell()
     if threading.active_count() != 1:  # forking a threaded process would be unsafe
         raise RuntimeError(f"the zygote has {threading.active_count()} threads after its imports")
     # Everything imported so far moves to the collector's permanent generation: a kernel's
