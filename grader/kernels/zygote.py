@@ -744,7 +744,8 @@ def _prebuild_shell():
         from ipykernel.zmqshell import ZMQInteractiveShell
         from traitlets.config import Config
 
-        ZMQInteractiveShell.instance(config=Config({"HistoryManager": {"enabled": False}}), compiler_class=XCachingCompiler)
+        config = Config({"HistoryManager": {"enabled": False}})
+        ZMQInteractiveShell.instance(config=config, compiler_class=XCachingCompiler)
 
 
 def _prepare(preload, known_modules, wire_source=""):
