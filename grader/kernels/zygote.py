@@ -734,15 +734,19 @@ def _warm_caches():
 
 
 def _prebuild_shell():
-    """Build the kernels' IPython shell once, here, configured as ``_run_kernel`` configures a
-    kernel's: it is a traitlets singleton, so each forked kernel's ``IPythonKernel`` finds it
-    built (``ZMQInteractiveShell.instance``) and only connects it to its own sockets, instead
-    of building one (a quarter of a kernel's start). ``_run_kernel`` ties it to its kernel.
-    The shell holds no student state: it is the same fresh shell in every kernel, by fork."""
-    with contextlib.suppress(Exception):  # without it, each kernel builds its own as usual
+    """Build the kernels' application object and IPython shell once, here, configured as
+    ``_run_kernel`` configures a kernel's: both are traitlets singletons, so each forked
+    kernel finds them built (``IPKernelApp.instance``, ``ZMQInteractiveShell.instance``) and
+    only connects them to its own sockets, instead of building its own (a third of a
+    kernel's start). ``_run_kernel`` ties the shell to its kernel. Neither holds student
+    state: each kernel has the same fresh pair, by fork."""
+    with contextlib.suppress(Exception):  # without them, each kernel builds its own as usual
         from ipykernel.compiler import XCachingCompiler
+        from ipykernel.kernelapp import IPKernelApp
         from ipykernel.zmqshell import ZMQInteractiveShell
         from traitlets.config import Config
+
+        IPKernelApp.instance()
 
         config = Config({"HistoryManager": {"enabled": False}})
         ZMQInteractiveShell.instance(config=config, compiler_class=XCachingCompiler)
