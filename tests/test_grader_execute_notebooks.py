@@ -96,6 +96,18 @@ def test_honest_notebook_and_symbolic_answer_in_one_run():
     json.dumps(result.to_dict())
 
 
+@needs_sandbox
+def test_a_call_to_input_raises_at_once_and_the_answers_after_it_are_read():
+    """No one types into a grading kernel: input() fails in its own cell, as under nbclient, and
+    the notebook runs on (it used to wait out the cell's wall-clock backstop, then time out)."""
+    nb = honest()
+    nb.cells.insert(2, new_code_cell("name = input('your name? ')"))
+    result = execute_notebook(nb, [{"name": "R", "encoding": {"type": "numeric"}}])
+    assert result.status == "graded", result.reason
+    assert result.cells[1]["error"]["ename"] == "StdinNotImplementedError"
+    assert (decode_value(result.answers["R"]["value"]) == __import__("numpy").eye(3)).all()
+
+
 @pytest.mark.slow
 @needs_sandbox
 def test_each_submission_gets_a_fresh_kernel():

@@ -544,6 +544,9 @@ async def _run(node, requests, limits, sandbox, result, log) -> None:
         store_widget_state=False,
     )
     client.kc, client.sandbox, client.budget = client_connection, sandbox, limits.output_bytes
+    # As in nbclient's own kernels: no one answers an input request, so input() raises
+    # StdinNotImplementedError at once instead of waiting out the cell's backstop.
+    client_connection.allow_stdin = False
     tolerate_lost_wakeups(client_connection)
     client.reset_execution_trackers()
     current = [None]
