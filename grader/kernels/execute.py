@@ -763,16 +763,22 @@ async def _extract(node, requests, limits, client, sandbox, result, log, meter=N
 
 async def _run_extraction(node, requests, limits, client, budget, preloaded):
     """Run one extraction cell (appended to the notebook) under a fresh nonce; (the cell, the nonce)."""
-    import nbformat
-
     nonce = new_nonce()
-    cell = nbformat.v4.new_code_cell(extraction_code(requests, nonce, limits, preloaded=preloaded))
+    cell = _grader_cell(extraction_code(requests, nonce, limits, preloaded=preloaded))
     node.cells.append(cell)
     client.timeout = int(budget) + 1
     client.budget = max_result_chars(requests, limits)
     client.limit_hit = None
     await asyncio.wait_for(client.async_execute_cell(cell, len(node.cells) - 1, store_history=False), budget + 5)
     return cell, nonce
+
+
+def _grader_cell(source: str):
+    """A code cell of the grader's own (a capture, the extraction), as ``nbformat.v4.new_code_cell``
+    makes one but without checking it against the notebook schema every time: its fields are ours."""
+    from nbformat import NotebookNode
+
+    return NotebookNode(cell_type="code", execution_count=None, metadata=NotebookNode(), outputs=[], source=source)
 
 
 def _extraction_death(result, client, limits, sandbox, meter, cpu_budget) -> None:
@@ -801,7 +807,6 @@ def _answer_capture(node, requests, limits, client):
     stops the kernel like an extraction that does. A capture that yields no valid result is
     ignored: the value after the last cell is graded then.
     """
-    import nbformat
     from nbclient.exceptions import DeadKernelError
 
     wanted = {request["name"]: request for request in requests}
@@ -813,9 +818,7 @@ def _answer_capture(node, requests, limits, client):
         if not isinstance(name, str) or name not in wanted or client.limit_hit:
             return
         nonce = new_nonce()
-        step = nbformat.v4.new_code_cell(
-            capture_code(wanted[name], nonce, limits, preloaded=client.sandbox.wire_preloaded)
-        )
+        step = _grader_cell(capture_code(wanted[name], nonce, limits, preloaded=client.sandbox.wire_preloaded))
         node.cells.append(step)
         saved = client.timeout, client.budget
         client.timeout = int(3 * limits.answer_seconds + 15) + 1  # wall clock; the kernel's limit is CPU
