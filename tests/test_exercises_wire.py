@@ -352,6 +352,27 @@ def test_a_name_reused_later_keeps_its_answer_cells_value():
     assert "note" not in result.answers["q"]
 
 
+@needs_sandbox
+def test_only_answer_cells_followed_by_code_are_captured(monkeypatch):
+    """After the last code cell nothing of the student's runs before the extraction, which reads
+    the same values: that cell's answer (w) is not captured apart, q after its own cell is."""
+    from robocourse.grader.kernels import execute
+
+    captured = []
+    real = execute.capture_code
+
+    def counting(request, *args, **kwargs):
+        captured.append(request["name"])
+        return real(request, *args, **kwargs)
+
+    monkeypatch.setattr(execute, "capture_code", counting)
+    nb = _ik_notebook("q = np.array([0.5, -1.2])", "q = sp.Matrix([theta1, theta2])")
+    result = execute.execute_notebook(nb, [{"name": "q"}, {"name": "w"}])
+    assert captured == ["q"]
+    assert decode_value(result.answers["q"]["value"]).tolist() == [0.5, -1.2]
+    assert result.answers["w"] == {"value": 2.5}
+
+
 # ------------------------------------------------------------------ raising cells reported
 
 

@@ -552,6 +552,9 @@ async def _run(node, requests, limits, sandbox, result, log) -> None:
     current = [None]
     capture = _answer_capture(node, requests, limits, client)
     answer_names = {request["name"] for request in requests}
+    # After the notebook's last code cell nothing of the student's runs before the extraction,
+    # which reads the same values: that cell's answers need no capture of their own.
+    last = max((i for i, c in enumerate(node.cells) if c.cell_type == "code" and c.source.strip()), default=-1)
 
     async def run_cells():
         for index, cell in enumerate(node.cells):
@@ -568,6 +571,8 @@ async def _run(node, requests, limits, sandbox, result, log) -> None:
             result.cells.append(entry)
             _log_cell(log, index, cell, seconds)
             cell.outputs = []  # logged; drop them so memory stays bounded
+            if index == last:
+                continue
             meta = cell.get("metadata", {}).get("robocourse", {})
             if meter.monitored and isinstance(meta, dict) and meta.get("answer") in answer_names:
                 await meter.begin("capture", limits.answer_seconds + 5)
@@ -798,7 +803,8 @@ def _extraction_death(result, client, limits, sandbox, meter, cpu_budget) -> Non
 
 
 def _answer_capture(node, requests, limits, client):
-    """The step the cell loop runs after each cell: right after an answer cell, encode that answer.
+    """The step the cell loop runs after each cell but the last: right after an answer cell, encode
+    that answer (after the last code cell, the extraction reads the same values).
 
     The same encoder and protocol as the final extraction (``extract.capture_code``, its own
     nonce), so a name the notebook reuses later (``q`` for the next question's notation)
