@@ -732,6 +732,26 @@ def test_the_kernel_module_list_is_cached_and_junk_in_the_cache_is_ignored(tmp_p
         again.close()
 
 
+def test_writing_a_module_list_keeps_only_the_newest_few_of_other_keys(tmp_path):
+    """Each venv, install or zygote version writes a list of its own: writing one prunes the
+    oldest lists of other keys, so the cache folder does not grow without end."""
+    from robocourse.grader.kernels import forkserver
+
+    kept = forkserver.MODULES_CACHES_KEPT
+    for age in range(kept + 5):
+        old = tmp_path / f"kernel-modules-old{age:02d}.json"
+        old.write_text("[]")
+        os.utime(old, (1_000_000 - age, 1_000_000 - age))  # old00 is the newest of them
+    unrelated = tmp_path / "something-else.json"
+    unrelated.write_text("{}")
+    fresh = tmp_path / "kernel-modules-fresh.json"
+    forkserver._write_modules_cache(fresh, ["json"])
+    assert forkserver._read_modules_cache(fresh) == ["json"]
+    left = sorted(p.name for p in tmp_path.glob("kernel-modules-old*.json"))
+    assert left == [f"kernel-modules-old{age:02d}.json" for age in range(kept)]
+    assert unrelated.exists()
+
+
 def test_a_worker_channel_with_a_reply_waiting_still_reads_as_alive():
     """Another thread's reply waiting on the channel is not a hang-up: the worker's other
     kernels must not drop the channel (and fail to start) while one request is answered."""

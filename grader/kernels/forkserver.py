@@ -165,7 +165,12 @@ def _read_modules_cache(path: Path | None) -> list[str]:
     return [name for name in names if isinstance(name, str) and name.replace(".", "").replace("_", "").isalnum()]
 
 
+MODULES_CACHES_KEPT = 8  # lists of other interpreters, library sets or zygotes kept beside a new one
+
+
 def _write_modules_cache(path: Path | None, names) -> None:
+    """Write the list, and drop all but the newest few lists of other keys: each virtual
+    environment, install or version of the zygote has its own, and most are never used again."""
     if path is None or not isinstance(names, list):
         return
     with contextlib.suppress(OSError):
@@ -173,6 +178,14 @@ def _write_modules_cache(path: Path | None, names) -> None:
         partial = path.with_name(f".{path.name}.{os.getpid()}")
         partial.write_text(json.dumps(names))
         os.replace(partial, path)
+        others = []
+        for entry in path.parent.glob("kernel-modules-*.json"):
+            if entry != path:
+                with contextlib.suppress(OSError):
+                    others.append((entry.stat().st_mtime_ns, entry))
+        for _, stale in sorted(others, reverse=True)[MODULES_CACHES_KEPT:]:
+            with contextlib.suppress(OSError):
+                stale.unlink()
 
 
 def _pid_of(pidfd: int) -> int:
