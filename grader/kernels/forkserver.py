@@ -47,7 +47,6 @@ from pathlib import Path
 from robocourse.wire import encoder_source, wire_module_name
 
 from .sandbox import (
-    SANDBOX_HOME,
     SOCKET_DIR,
     KernelSandbox,
     KernelStartError,
@@ -58,6 +57,7 @@ from .sandbox import (
     _python_roots,
     _system_binds,
     require_sandbox,
+    scratch_mount_args,
 )
 
 # Imported once in the zygote, so every kernel has them at no cost. sympy and matplotlib
@@ -108,11 +108,8 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True,
         args.append("--die-with-parent")
     for capability in _ZYGOTE_CAPS:
         args += ["--cap-add", capability]
-    args += ["--hostname", "sandbox"] + _system_binds()
-    args += ["--dev", "/dev", "--proc", "/proc"]
-    # Mount points for each kernel's own tmpfs; the zygote's are never written by a kernel.
-    for mount in ("/tmp", "/dev/shm", SANDBOX_HOME):
-        args += ["--perms", "1777", "--size", str(MiB), "--tmpfs", mount]
+    # Its tmpfs mounts are mount points for each kernel's own; a kernel never writes the zygote's.
+    args += ["--hostname", "sandbox"] + _system_binds() + scratch_mount_args(MiB)
     args += [
         "--perms",
         "0755",

@@ -263,6 +263,15 @@ def _environment_args(uid: int) -> list[str]:
     return args
 
 
+def scratch_mount_args(size_bytes: int) -> list[str]:
+    """bwrap options for a fresh /dev and /proc, and the size-capped tmpfs mounts a kernel
+    writes in (/tmp, /dev/shm, its home); the zygote's own are only mount points for its kernels'."""
+    args = ["--dev", "/dev", "--proc", "/proc"]
+    for mount in ("/tmp", "/dev/shm", SANDBOX_HOME):
+        args += ["--perms", "1777", "--size", str(int(size_bytes)), "--tmpfs", mount]
+    return args
+
+
 def _bwrap_prefix(
     system: list[str],
     *,
@@ -301,10 +310,7 @@ def _bwrap_prefix(
     ]
     if monitor:
         args += ["--as-pid-1", "--cap-add", "CAP_KILL", "--cap-add", "CAP_SYS_PTRACE"]
-    args += system
-    args += ["--dev", "/dev", "--proc", "/proc"]
-    for mount in ("/tmp", "/dev/shm", SANDBOX_HOME):
-        args += ["--perms", "1777", "--size", str(int(disk_bytes)), "--tmpfs", mount]
+    args += system + scratch_mount_args(disk_bytes)
     args += [
         "--perms",
         "0755",
