@@ -202,6 +202,54 @@ class FrameCounter:
         return None
 
 
+class _RelaySide(asyncio.Protocol):
+    """One end of a relayed connection (the grader's zmq socket, or the kernel's): what it receives
+    goes to its peer's transport. The kernel's end counts frames first and cuts the connection
+    before forwarding the data that passes the cap. A full write buffer on one end pauses
+    reading on the other, so neither end can make the relay buffer without bound."""
+
+    def __init__(self, done, counter: FrameCounter | None = None, relay=None):
+        self.done, self.counter, self.relay = done, counter, relay
+        self.peer: _RelaySide | None = None
+        self.transport: asyncio.Transport | None = None
+
+    def connection_made(self, transport) -> None:
+        self.transport = transport
+        transport.pause_reading()  # until both ends are connected (KernelRelay._serve)
+
+    def data_received(self, data: bytes) -> None:
+        peer = self.peer
+        if peer is None or peer.transport is None or self.done.done():
+            return
+        if self.counter is not None:
+            self.relay.bytes_from_kernel += len(data)
+            problem = self.counter.feed(data)
+            if problem is not None:
+                self.relay._cut(problem)
+                self._finish()
+                return
+        peer.transport.write(data)
+
+    def pause_writing(self) -> None:
+        if self.peer is not None and self.peer.transport is not None:
+            self.peer.transport.pause_reading()
+
+    def resume_writing(self) -> None:
+        if self.peer is not None and self.peer.transport is not None:
+            self.peer.transport.resume_reading()
+
+    def eof_received(self) -> bool:
+        self._finish()
+        return False
+
+    def connection_lost(self, exc) -> None:
+        self._finish()
+
+    def _finish(self) -> None:
+        if not self.done.done():
+            self.done.set_result(None)
+
+
 class KernelRelay:
     """The grader's zmq sockets talk to these; each connection is relayed to the kernel's socket.
 
@@ -277,47 +325,39 @@ class KernelRelay:
         try:
             target = self._target(port)
             if target is None:
+                client.close()
                 return
             upstream = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
             upstream.setblocking(False)
             try:
                 await loop.sock_connect(upstream, f"/proc/self/fd/{target}")
             except OSError:
+                client.close()
+                upstream.close()
                 return
-            counter = FrameCounter(self.cap)
-
-            async def from_kernel():
-                while True:
-                    data = await loop.sock_recv(upstream, 1 << 16)
-                    if not data:
-                        return
-                    self.bytes_from_kernel += len(data)
-                    problem = counter.feed(data)
-                    if problem is not None:
-                        self._cut(problem)
-                        return
-                    await loop.sock_sendall(client, data)
-
-            async def to_kernel():
-                while True:
-                    data = await loop.sock_recv(client, 1 << 16)
-                    if not data:
-                        return
-                    await loop.sock_sendall(upstream, data)
-
-            pumps = [asyncio.ensure_future(from_kernel()), asyncio.ensure_future(to_kernel())]
-            try:
-                await asyncio.wait(pumps, return_when=asyncio.FIRST_COMPLETED)
-            finally:
-                for pump in pumps:
-                    pump.cancel()
-                await asyncio.gather(*pumps, return_exceptions=True)
-        except (OSError, asyncio.CancelledError):
-            pass
-        finally:
+        except BaseException:
             client.close()
             if upstream is not None:
                 upstream.close()
+            raise
+        done = loop.create_future()
+        grader_side = _RelaySide(done)
+        kernel_side = _RelaySide(done, counter=FrameCounter(self.cap), relay=self)
+        grader_side.peer, kernel_side.peer = kernel_side, grader_side
+        try:
+            await loop.connect_accepted_socket(lambda: grader_side, sock=client)
+            await loop.create_unix_connection(lambda: kernel_side, sock=upstream)
+            grader_side.transport.resume_reading()
+            kernel_side.transport.resume_reading()
+            await done
+        except (OSError, asyncio.CancelledError):
+            pass
+        finally:
+            for side, sock in ((grader_side, client), (kernel_side, upstream)):
+                if side.transport is not None:
+                    side.transport.abort()
+                else:
+                    sock.close()
 
     def _cut(self, problem: str) -> None:
         if self.problem is None:
