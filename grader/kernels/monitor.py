@@ -321,25 +321,13 @@ class KernelRelay:
             self._spawn(self._serve(loop, client, port))
 
     async def _serve(self, loop, client, port):
-        upstream = None
         try:
-            target = self._target(port)
-            if target is None:
-                client.close()
-                return
-            upstream = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-            upstream.setblocking(False)
-            try:
-                await loop.sock_connect(upstream, f"/proc/self/fd/{target}")
-            except OSError:
-                client.close()
-                upstream.close()
-                return
-        except BaseException:
+            upstream = await self._connect(loop, port)
+        except (OSError, asyncio.CancelledError):
+            upstream = None
+        if upstream is None:
             client.close()
-            if upstream is not None:
-                upstream.close()
-            raise
+            return
         done = loop.create_future()
         grader_side = _RelaySide(done)
         kernel_side = _RelaySide(done, counter=FrameCounter(self.cap), relay=self)
@@ -358,6 +346,23 @@ class KernelRelay:
                     side.transport.abort()
                 else:
                     sock.close()
+
+    async def _connect(self, loop, port: int) -> socket.socket | None:
+        """A socket connected to the kernel's socket of `port`, or None (not there yet, or refused)."""
+        target = self._target(port)
+        if target is None:
+            return None
+        upstream = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            upstream.setblocking(False)
+            await loop.sock_connect(upstream, f"/proc/self/fd/{target}")
+        except OSError:
+            upstream.close()
+            return None
+        except BaseException:  # cancelled while it connected
+            upstream.close()
+            raise
+        return upstream
 
     def _cut(self, problem: str) -> None:
         if self.problem is None:
