@@ -287,7 +287,7 @@ def check_notebook(
 
     from .kernels.execute import execute_notebook
     from .kernels.sandbox import sandbox_unavailable_reason
-    from .pipeline import _strip_check_cells
+    from .pipeline import strip_check_cells
 
     try:
         nb = read_notebook(Path(path))
@@ -301,7 +301,7 @@ def check_notebook(
         if allow_unsandboxed is False:
             raise CheckError(f"cannot sandbox the notebook: {unavailable}")
         report.notices.append(f"note: running your notebook without a sandbox ({unavailable})")
-    _strip_check_cells(nb)
+    strip_check_cells(nb)
     requests = [{"name": name, "encoding": dict(spec.encoding)} for name, spec in specs.items()]
     result = execute_notebook(dict(nb), requests, dict(limits or {}) or None, allow_unsandboxed=unavailable is not None)
     report.sandboxed = result.sandboxed

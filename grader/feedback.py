@@ -100,7 +100,8 @@ def when_text(epoch: Any) -> str:
         return ""
 
 
-def _load(detail: Any) -> dict:
+def load_detail(detail: Any) -> dict:
+    """A gradebook score's ``detail`` as a dict (stored as JSON text; {} when it is not a JSON object)."""
     if isinstance(detail, dict):
         return detail
     try:
@@ -331,7 +332,7 @@ def _answer_html(row: Mapping, spec, answer_name: str, group: dict, show_referen
     from robocourse.exercises.answer_figures import answer_pictures
     from robocourse.exercises.formatting import advice, mistake_label
 
-    detail = _load(row.get("detail"))
+    detail = load_detail(row.get("detail"))
     kind = spec.kind if spec is not None else str(detail.get("kind") or "")
     if not kind and isinstance(detail.get("series"), Mapping):
         kind = "trajectory"  # a row recorded before answer kinds were kept
@@ -421,7 +422,7 @@ def _ref_list(refs: list) -> str:
     return texts[0] if len(texts) == 1 else ", ".join(texts[:-1]) + " and " + texts[-1]
 
 
-def _raised_cells(result: Mapping) -> list[Mapping]:
+def raised_cells(result: Mapping) -> list[Mapping]:
     """The cells that raised: the record's ``cell_errors`` (numbered as the grader numbers cells), else the
     errors of its cell timing (a record written before that column)."""
     cells = _json_field(result.get("cell_errors"), None) or _json_field(result.get("raised_cells"), None)
@@ -441,7 +442,7 @@ def _raised_cells(result: Mapping) -> list[Mapping]:
     return [c for c in cells if isinstance(c, Mapping)] if isinstance(cells, list) else []
 
 
-def _cell_text(cell: Mapping) -> str:
+def raised_cell_text(cell: Mapping) -> str:
     number = cell.get("cell", cell.get("index", cell.get("cell_index", "?")))
     kind = cell.get("ename") or cell.get("type") or cell.get("exception") or "an error"
     message = cell.get("message") or cell.get("evalue") or ""
@@ -557,11 +558,11 @@ def _status_notes(result: dict) -> list[str]:
     late = _late_html(result)
     if late:
         parts.append(late)
-    raised = _raised_cells(result)
+    raised = raised_cells(result)
     if raised:
         parts.append(
             "<div class='note'><b>Cells that raised an error</b> (the answers after them were still "
-            "graded):<ul>" + "".join(f"<li>{e(_cell_text(c))}</li>" for c in raised) + "</ul></div>"
+            "graded):<ul>" + "".join(f"<li>{e(raised_cell_text(c))}</li>" for c in raised) + "</ul></div>"
         )
     return parts
 

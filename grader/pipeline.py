@@ -552,7 +552,7 @@ class _Prepared:
     submitted_from: str = ""
 
 
-def _strip_check_cells(nb) -> None:
+def strip_check_cells(nb) -> None:
     cells = []
     for cell in nb.get("cells", []):
         meta = cell.get("metadata", {}).get("robocourse") if isinstance(cell.get("metadata"), dict) else None
@@ -699,7 +699,7 @@ def _read_notebook(item: _Prepared, data: bytes, path: Path, manifest: Manifest 
         _practice_specs(item, nb, path, specs)
         if item.status is not None:
             return
-    _strip_check_cells(nb)
+    strip_check_cells(nb)
     item.notebook = nb
 
 

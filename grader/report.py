@@ -38,7 +38,7 @@ from typing import Any
 from robocourse.errors import UserError
 from robocourse.points import format_points
 
-from .feedback import PAGE_CSS, _load, page_path, when_text, write_feedback
+from .feedback import PAGE_CSS, load_detail, page_path, when_text, write_feedback
 from .gradebook import Gradebook
 from .status import Status
 
@@ -331,7 +331,7 @@ def copying_evidence(gb: Gradebook, assignment_id: str) -> dict:
         if not mine or row["status"] not in ("graded", "tampered"):
             continue
         for a in row["answers"]:
-            detail = _load(a.get("detail"))
+            detail = load_detail(a.get("detail"))
             if "student" not in detail or a.get("mistake") == "unanswered":
                 continue
             any_value = True
@@ -415,9 +415,9 @@ def _identical_wrong(shared: Mapping) -> list[dict]:
 
 
 def _raised(row: Mapping) -> list[Mapping]:
-    from .feedback import _raised_cells
+    from .feedback import raised_cells
 
-    return _raised_cells(row)
+    return raised_cells(row)
 
 
 def _student_link(sid: str, aid: str, feedback_root: str) -> str:
@@ -618,9 +618,9 @@ def _needs_attention(ctx: _Section) -> list[str]:
         if r["status"] != "graded":
             needs.append((sid, r, r["status"], ATTENTION_STATUSES.get(r["status"], ""), r.get("reason") or ""))
         for cell in _raised(r):
-            from .feedback import _cell_text
+            from .feedback import raised_cell_text
 
-            needs.append((sid, r, "raised", "a cell raised an error", _cell_text(cell)))
+            needs.append((sid, r, "raised", "a cell raised an error", raised_cell_text(cell)))
     for u in gb.unidentified(aid):
         needs.append(
             (

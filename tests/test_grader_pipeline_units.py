@@ -14,13 +14,13 @@ from robocourse.grader.pipeline import (
     SubmissionResult,
     _prepare,
     _SpecCache,
-    _strip_check_cells,
     discover_notebooks,
     grade_submissions,
     grading_limits,
     identify_student,
     load_manifest,
     score_answers,
+    strip_check_cells,
     summary_table,
 )
 
@@ -125,7 +125,7 @@ def test_check_cells_are_stripped_before_grading():
 
     nb = build_notebook([ELEMENTARY_ROTATION.variant(seed=1)])
     count = len(nb.cells)
-    _strip_check_cells(nb)
+    strip_check_cells(nb)
     assert len(nb.cells) == count - 1
     assert all("check_in_kernel" not in cell.source for cell in nb.cells)
 

@@ -51,13 +51,13 @@ from .sandbox import (
     KernelSandbox,
     KernelStartError,
     MiB,
-    _bind_args,
-    _environment_args,
-    _kernel_environment,
-    _python_roots,
-    _system_binds,
+    bind_args,
+    environment_args,
+    kernel_environment,
+    python_roots,
     require_sandbox,
     scratch_mount_args,
+    system_binds,
 )
 
 # Imported once in the zygote, so every kernel has them at no cost. sympy and matplotlib
@@ -109,7 +109,7 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True,
     for capability in _ZYGOTE_CAPS:
         args += ["--cap-add", capability]
     # Its tmpfs mounts are mount points for each kernel's own; a kernel never writes the zygote's.
-    args += ["--hostname", "sandbox"] + _system_binds() + scratch_mount_args(MiB)
+    args += ["--hostname", "sandbox"] + system_binds() + scratch_mount_args(MiB)
     args += [
         "--perms",
         "0755",
@@ -124,8 +124,8 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True,
         "--dir",
         "/run/connection",
     ]
-    args += _bind_args(read_only=_python_roots(python))
-    args += ["--chdir", "/"] + _environment_args(uid=0)
+    args += bind_args(read_only=python_roots(python))
+    args += ["--chdir", "/"] + environment_args(uid=0)
     source = ZYGOTE_SOURCE.read_text()
     # The answer encoder goes along as text: the zygote compiles it once for all its kernels.
     return args + ["--", python, "-c", source, str(fd), ",".join(preload), ",".join(known_modules), encoder_source()]
@@ -310,8 +310,8 @@ class Zygote:
             "op": "spawn",
             "uid": uid,
             "connection": connection,
-            "env": _kernel_environment(uid),
-            "keep": _python_roots(self.python),
+            "env": kernel_environment(uid),
+            "keep": python_roots(self.python),
             "limits": dict(limits.to_dict(), cpu_seconds=limits.effective_cpu_seconds),
             "monitor": monitor,
         }

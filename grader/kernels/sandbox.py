@@ -176,7 +176,7 @@ def _probe_sandbox() -> str | None:
         if shutil.which(tool) is None:
             hint = " (apt-get install bubblewrap)" if tool == "bwrap" else ""
             return f"'{tool}' is not on PATH{hint}"
-    probe = _bwrap_prefix(_system_binds(), uid=UID_BASE, disk_bytes=MiB) + ["/bin/true"]
+    probe = _bwrap_prefix(system_binds(), uid=UID_BASE, disk_bytes=MiB) + ["/bin/true"]
     try:
         run = subprocess.run(probe, capture_output=True, text=True, timeout=20)
     except (OSError, subprocess.TimeoutExpired) as error:
@@ -201,7 +201,7 @@ def require_sandbox() -> None:
         )
 
 
-def _python_roots(python: str) -> list[str]:
+def python_roots(python: str) -> list[str]:
     """Directories the kernel's interpreter needs: its venv and the installation behind it."""
     roots = {
         sys.prefix,
@@ -222,7 +222,7 @@ def _python_roots(python: str) -> list[str]:
     return keep
 
 
-def _system_binds() -> list[str]:
+def system_binds() -> list[str]:
     """Read-only system: /usr and the usual top-level symlinks into it (merged /usr)."""
     args = ["--ro-bind", "/usr", "/usr"]
     for name in ("bin", "sbin", "lib", "lib32", "lib64", "libx32"):
@@ -239,7 +239,7 @@ def _ancestors(path: str) -> list[str]:
     return ["/" + "/".join(parts[: i + 1]) for i in range(len(parts))]
 
 
-def _bind_args(read_only=(), read_write=()) -> list[str]:
+def bind_args(read_only=(), read_write=()) -> list[str]:
     """bwrap binds of host paths at the same place, their missing parents made traversable."""
     args, made = [], {"/tmp", "/dev", "/home", "/run", "/usr"}
     for path in list(read_only) + list(read_write):
@@ -255,10 +255,10 @@ def _bind_args(read_only=(), read_write=()) -> list[str]:
     return args
 
 
-def _environment_args(uid: int) -> list[str]:
+def environment_args(uid: int) -> list[str]:
     """bwrap options that replace the whole environment by the kernel's."""
     args = ["--clearenv"]
-    for name, value in _kernel_environment(uid).items():
+    for name, value in kernel_environment(uid).items():
         args += ["--setenv", name, value]
     return args
 
@@ -323,8 +323,8 @@ def _bwrap_prefix(
         "--tmpfs",
         SOCKET_DIR,
     ]
-    args += _bind_args(read_only, read_write)
-    args += ["--chdir", SANDBOX_HOME] + _environment_args(uid)
+    args += bind_args(read_only, read_write)
+    args += ["--chdir", SANDBOX_HOME] + environment_args(uid)
     args += (
         ["--"]
         + list(monitor or [])
@@ -341,7 +341,7 @@ def _bwrap_prefix(
     return args
 
 
-def _kernel_environment(uid: int | None = None, home: str = SANDBOX_HOME) -> dict[str, str]:
+def kernel_environment(uid: int | None = None, home: str = SANDBOX_HOME) -> dict[str, str]:
     """The whole environment of a kernel: nothing of the grader's, one BLAS thread."""
     bin_dir = str(Path(sys.executable).parent)
     environment = {
@@ -477,10 +477,10 @@ class KernelSandbox:
             "--",
         ]
         prefix = _bwrap_prefix(
-            _system_binds(),
+            system_binds(),
             uid=self.uid,
             disk_bytes=self.limits.disk_bytes,
-            read_only=_python_roots(self.python) + [self._connection_dir],
+            read_only=python_roots(self.python) + [self._connection_dir],
             monitor=monitor,
         )
         return _prlimit_prefix(self.limits) + prefix + kernel
@@ -584,7 +584,7 @@ class KernelSandbox:
             os.chown(manager.connection_file, self.uid, self.uid)
         self._log_file = open(os.path.join(self._base, "kernel.log"), "wb")  # noqa: SIM115 - closed with the kernel
         self.kernel_manager = manager
-        environment = os.environ.copy() if self.sandboxed else _kernel_environment(None, home=work_dir)
+        environment = os.environ.copy() if self.sandboxed else kernel_environment(None, home=work_dir)
         try:
             await manager.start_kernel(
                 env=environment, cwd=work_dir or self._base, stdout=self._log_file, stderr=subprocess.STDOUT, **extra
