@@ -128,7 +128,8 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True,
     args += ["--chdir", "/"] + environment_args(uid=0)
     source = ZYGOTE_SOURCE.read_text()
     # The answer encoder goes along as text: the zygote compiles it once for all its kernels.
-    return args + ["--", python, "-c", source, str(fd), ",".join(preload), ",".join(known_modules), encoder_source()]
+    wire = [wire_module_name(), encoder_source()]
+    return args + ["--", python, "-c", source, str(fd), ",".join(preload), ",".join(known_modules), *wire]
 
 
 def _modules_cache(python: str) -> Path | None:

@@ -707,17 +707,15 @@ def _modules_of_a_kernel():
     ]
 
 
-def _preload_wire(source):
-    """Compile the grader's answer encoder (its source, given on the command line) into the
-    module every kernel then finds in ``sys.modules``, named as the grader names it
-    (``robocourse.wire.decode.wire_module_name``: the hash of the source). Each kernel has
-    its own copy from the fork; extraction cells then carry none of the source."""
-    if not source:
+def _preload_wire(name, source):
+    """Compile the grader's answer encoder (its source and its module's name, both given on the
+    command line: ``robocourse.wire.decode.wire_module_name``) into the module every kernel then
+    finds in ``sys.modules``. Each kernel has its own copy from the fork; extraction cells then
+    carry none of the source."""
+    if not (name and source):
         return None
-    import hashlib
     import types
 
-    name = "robocourse_wire_" + hashlib.sha256(source.encode("utf-8")).hexdigest()[:16]
     module = types.ModuleType(name)
     exec(compile(source, "<robocourse-wire>", "exec"), module.__dict__)  # noqa: S102 - the grader's own encoder
     sys.modules[name] = module
@@ -752,7 +750,7 @@ def _prebuild_shell():
         ZMQInteractiveShell.instance(config=config, compiler_class=XCachingCompiler)
 
 
-def _prepare(preload, known_modules, wire_source=""):
+def _prepare(preload, known_modules, wire=("", "")):
     """Import what every kernel needs, once; returns (the preloaded names, the kernel's modules).
 
     ``known_modules`` is the list a probe found before for this interpreter and these
@@ -776,7 +774,7 @@ def _prepare(preload, known_modules, wire_source=""):
     finally:
         if blocked and "debugpy" in sys.modules and sys.modules["debugpy"] is None:
             del sys.modules["debugpy"]
-    wire = _preload_wire(wire_source)
+    wire = _preload_wire(*wire)
     _warm_caches()
     _prebuild_shell()
     if threading.active_count() != 1:  # forking a threaded process would be unsafe
@@ -788,11 +786,11 @@ def _prepare(preload, known_modules, wire_source=""):
     return preload, modules, wire
 
 
-def serve(channel, preload, known_modules=(), wire_source=""):
+def serve(channel, preload, known_modules=(), wire=("", "")):
     """Serve spawn requests on ``channel`` and on every channel attached through it; return
     when ``channel`` closes (the grader process is gone). An attached channel (a pool worker
     of the same grader run) that closes is dropped."""
-    preload, modules, wire = _prepare(preload, list(known_modules), wire_source)
+    preload, modules, wire = _prepare(preload, list(known_modules), wire)
     own_pid_ns = os.open("/proc/self/ns/pid", os.O_RDONLY | os.O_CLOEXEC)
     signal.signal(signal.SIGCHLD, _reap)
     channels = {channel.fileno(): channel}
@@ -868,8 +866,8 @@ if __name__ == "__main__" and sys.argv[1:2] == ["--monitor"]:
 elif __name__ == "__main__":
     _channel = socket.socket(fileno=int(sys.argv[1]))
     _known = sys.argv[3].split(",") if len(sys.argv) > 3 else []
-    _wire_source = sys.argv[4] if len(sys.argv) > 4 else ""
-    serve(_channel, [name for name in sys.argv[2].split(",") if name], [name for name in _known if name], _wire_source)
+    _wire = (sys.argv[4], sys.argv[5]) if len(sys.argv) > 5 else ("", "")
+    serve(_channel, [name for name in sys.argv[2].split(",") if name], [name for name in _known if name], _wire)
     # Its grader is gone: end at once, without finalising an interpreter that holds ipykernel,
     # IPython and numpy (tens of ms the grader would wait for at its own exit).
     sys.stdout.flush()

@@ -229,7 +229,7 @@ ENCODER_MISSING = "the answer encoder is missing from this kernel"
 def wire_module_name() -> str:
     """The name the encoder's module has in a kernel's ``sys.modules``: keyed by the hash of
     its source, so a kernel never uses an encoder of another version. The zygote, which
-    compiles the encoder once for every kernel it forks, derives the same name."""
+    compiles the encoder once for every kernel it forks, is given this name with the source."""
     return "robocourse_wire_" + hashlib.sha256(encoder_source().encode("utf-8")).hexdigest()[:16]
 
 
