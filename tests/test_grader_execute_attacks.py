@@ -178,6 +178,11 @@ def test_timeouts_bound_the_batch(batch):
     assert batch["elapsed"] < 120
 
 
+# How many processes the fork storm made before the limit stopped it: the limit counts threads,
+# and a forked kernel runs fewer of its own than ipykernel (its case bounds it on both paths).
+KERNEL_DEPENDENT = {("fork-storm", "forked")}
+
+
 def test_forked_and_bwrap_kernels_give_the_same_results():
     """The fast path changes nothing a grade depends on: status and every answer, per case."""
     forked, started = _batch(True)["results"], _batch(False)["results"]
@@ -185,5 +190,6 @@ def test_forked_and_bwrap_kernels_give_the_same_results():
     for name in sorted(forked):
         one, other = forked[name], started[name]
         assert one["status"] == other["status"], (name, one["reason"], other["reason"])
-        assert one["answers"] == other["answers"], name
+        answers = [{k: v for k, v in r["answers"].items() if (name, k) not in KERNEL_DEPENDENT} for r in (one, other)]
+        assert answers[0] == answers[1], name
         assert one["warnings"] == other["warnings"], name

@@ -807,14 +807,14 @@ def test_a_notebook_that_removes_the_preloaded_encoder_is_still_read():
 
 
 def test_forked_kernels_have_no_debugger_but_may_import_debugpy(kernels):
-    """ipykernel's optional debugger is left out of grading kernels (the zygote does not import
-    debugpy for them); a student's own `import debugpy` still works where it is installed."""
+    """A grading kernel has no debugger (nor ipykernel's kernel object, nor debugpy imported
+    for it); a student's own `import debugpy` still works where it is installed."""
     _, client = kernels.start()
     found = kernels.ask(
         client,
         "import json, importlib.util, sys\n"
-        "import ipykernel.debugger as d\n"
-        "state = [d._is_debugpy_available, hasattr(get_ipython().kernel, 'debugger'), 'debugpy' in sys.modules]\n"
+        "state = ['debugpy' in sys.modules, hasattr(get_ipython().kernel, 'debugger'),\n"
+        "         'ipykernel.kernelapp' in sys.modules]\n"
         "if importlib.util.find_spec('debugpy') is not None:\n"
         "    import debugpy\n"
         "    state.append(bool(debugpy.__version__))\n"

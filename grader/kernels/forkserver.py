@@ -64,6 +64,7 @@ from .sandbox import (
 # are left out: they cost the zygote's start-up more than a typical submission saves.
 DEFAULT_PRELOAD = ("numpy",)
 ZYGOTE_SOURCE = Path(__file__).with_name("zygote.py")
+KERNEL_SOURCE = Path(__file__).with_name("kernel.py")  # the kernel each forked child serves
 # After a kernel_info reply, how long an idle status may take on iopub before a request is
 # sent again (iopub's subscription may reach the kernel after the kernel said idle).
 IOPUB_GRACE_S = 0.03
@@ -127,9 +128,11 @@ def _zygote_command(python: str, fd: int, preload, die_with_parent: bool = True,
     args += bind_args(read_only=python_roots(python))
     args += ["--chdir", "/"] + environment_args(uid=0)
     source = ZYGOTE_SOURCE.read_text()
-    # The answer encoder goes along as text: the zygote compiles it once for all its kernels.
+    # The answer encoder and the kernel go along as text: the zygote compiles them once for
+    # all its kernels (it never imports robocourse).
     wire = [wire_module_name(), encoder_source()]
-    return args + ["--", python, "-c", source, str(fd), ",".join(preload), ",".join(known_modules), *wire]
+    kernel = KERNEL_SOURCE.read_text()
+    return args + ["--", python, "-c", source, str(fd), ",".join(preload), ",".join(known_modules), *wire, kernel]
 
 
 def _modules_cache(python: str) -> Path | None:
@@ -144,7 +147,7 @@ def _modules_cache(python: str) -> Path | None:
         with contextlib.suppress(OSError):
             if os.path.isdir(entry):
                 stamps.append((entry, os.stat(entry).st_mtime_ns))
-    probe = hashlib.sha256(ZYGOTE_SOURCE.read_bytes()).hexdigest()
+    probe = hashlib.sha256(ZYGOTE_SOURCE.read_bytes() + KERNEL_SOURCE.read_bytes()).hexdigest()
     key = hashlib.sha256(json.dumps([os.path.realpath(python), sys.version, stamps, probe]).encode()).hexdigest()[:20]
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "robocourse" / f"kernel-modules-{key}.json"

@@ -2,8 +2,8 @@
 
 This file runs *inside* an outer bubblewrap sandbox (see ``forkserver.py``), as
 ``python -c <this source>``: it imports only the standard library at module level, so
-it never needs robocourse to be importable inside the sandbox. It imports ipykernel,
-IPython and numpy once, then serves requests on a Unix socket (fd 3): for each one it
+it never needs robocourse to be importable inside the sandbox. It imports IPython,
+ipykernel's shell, zmq and numpy once, then serves requests on a Unix socket (fd 3): for each one it
 forks a child that is isolated from the zygote and from every other child before any
 student code runs:
 
@@ -18,12 +18,14 @@ student code runs:
   capabilities (bounding and ambient sets cleared), no_new_privs, and SIGKILL when the
   zygote dies;
 - every descriptor of the zygote closed; stdout and stderr go to the log file the
-  grader passed with the request.
+  grader passed with the request (until the kernel makes them pipes of its own output).
 
-Only then does the child start ``IPKernelApp`` on IPC sockets in its socket directory.
-A failure at any step ends the child with exit code 70 before the kernel starts: it
-never runs a kernel half-isolated. The zygote itself runs only this file; it never
-executes student code, and a kernel never serves two submissions.
+Only then does the child serve its kernel (``kernel.py``: IPython's shell behind the Jupyter
+protocol, on one thread; the zygote compiled it from the source on its command line) on IPC
+sockets in its socket directory. A failure at any step ends the child with exit code 70
+before the kernel starts: it never runs a kernel half-isolated. The zygote itself runs only
+this file and the kernel's; it never executes student code, and a kernel never serves two
+submissions.
 
 The forked child stays as pid 1 of the kernel's namespace: the *monitor* (``_monitor``). It
 builds the mounts as root, forks the kernel (pid 2, which drops to its uid and limits before
@@ -75,6 +77,7 @@ SOCKET_DIR = "/run/kernel"
 CONNECTION_DIR = "/run/connection"
 CONNECTION_FILE = CONNECTION_DIR + "/kernel.json"
 MESSAGE_BYTES = 1 << 20
+KERNEL_MODULE = "_robocourse_kernel"  # kernel.py, compiled from the source on the command line
 
 _libc = ctypes.CDLL(None, use_errno=True)
 
@@ -242,32 +245,26 @@ def _fresh_random_streams():
         sys.modules["numpy"].random.seed()
 
 
-def _run_kernel():
-    """Start IPKernelApp as ``python -m ipykernel_launcher -f ... --HistoryManager.enabled=False``
-    would, with that command line's configuration given directly: building traitlets'
-    argument parser for it was 40 % of a forked kernel's start-up CPU."""
-    _fresh_random_streams()
-    sys.argv = ["ipykernel_launcher", "-f", CONNECTION_FILE, "--HistoryManager.enabled=False"]
-    from copy import deepcopy
-
-    from ipykernel.kernelapp import IPKernelApp
+def _shell():
+    """The kernels' IPython shell, built once in the zygote (``_prepare``): ipykernel's
+    ``ZMQInteractiveShell`` configured as a started kernel's (its compiler, no history). A
+    traitlets singleton, so each forked kernel finds it built, unconnected, and ties it to
+    its own sockets (``kernel.serve``). It never runs a cell in the zygote."""
+    from ipykernel.compiler import XCachingCompiler
+    from ipykernel.zmqshell import ZMQInteractiveShell
     from traitlets.config import Config
 
-    command_line = Config({"IPKernelApp": {"connection_file": CONNECTION_FILE}, "HistoryManager": {"enabled": False}})
-    app = IPKernelApp.instance()
+    config = Config({"HistoryManager": {"enabled": False}})
+    return ZMQInteractiveShell.instance(config=config, compiler_class=XCachingCompiler)
 
-    def parse_command_line(argv=None):
-        app.argv, app.extra_args = list(sys.argv[1:]), []
-        app.cli_config = deepcopy(command_line)
-        app.update_config(app.cli_config)
 
-    app.parse_command_line = parse_command_line
-    app.initialize(sys.argv[1:])
-    shell = app.kernel.shell
-    if getattr(shell, "kernel", None) is None:  # the zygote's shell (_prebuild_shell): tie it to this kernel
-        shell.kernel, shell.profile_dir = app.kernel, app.profile_dir
-        shell.init_environment()  # the variables it set in the zygote went with the zygote's environment
-    app.start()
+def _run_kernel():
+    """Serve the kernel (``kernel.py``, compiled by ``_prepare``) on this namespace's sockets,
+    with the command line a started kernel has (``python -m ipykernel_launcher -f FILE``)."""
+    _fresh_random_streams()
+    sys.argv = ["ipykernel_launcher", "-f", CONNECTION_FILE]
+    code = sys.modules[KERNEL_MODULE].serve(CONNECTION_FILE, _shell())
+    raise SystemExit(code)
 
 
 def _setup_failed(error, log_fd):
@@ -652,8 +649,8 @@ def _preload(names):
 def _modules_of_a_kernel():
     """The modules a kernel imports until its first cell runs, found by making one in a child.
 
-    The child runs only this file (no student code), on sockets in the zygote's own /tmp: it
-    initialises a kernel, reseeds as a kernel does, runs an empty cell (IPython imports a few
+    The child runs only this file and the kernel's (no student code), on sockets in the
+    zygote's own /tmp: it makes a kernel, reseeds as a kernel does, runs an empty cell (IPython imports a few
     modules on the first one) and exits before serving. Its list of modules lets the zygote
     import them all once (numpy.random alone, which numpy imports lazily, was 10 ms of every
     kernel's start).
@@ -681,13 +678,14 @@ def _modules_of_a_kernel():
                     ),
                     handle,
                 )
-            from ipykernel.kernelapp import IPKernelApp
-
-            app = IPKernelApp.instance()
-            app.initialize(["-f", "/tmp/probe/kernel.json", "--HistoryManager.enabled=False"])
+            kernel = sys.modules[KERNEL_MODULE]
+            shell = _shell()
+            shell.profile_dir = kernel.profile_dir()
+            with open("/tmp/probe/kernel.json") as handle:
+                kernel.Kernel(json.load(handle), shell)
             with contextlib.suppress(Exception):
                 _fresh_random_streams()
-                app.shell.run_cell("pass", store_history=False)
+                shell.run_cell("pass", store_history=False)
             os.write(writer, "\n".join(list(sys.modules)).encode())
         finally:
             os._exit(0)
@@ -707,17 +705,19 @@ def _modules_of_a_kernel():
     ]
 
 
-def _preload_wire(name, source):
-    """Compile the grader's answer encoder (its source and its module's name, both given on the
-    command line: ``robocourse.wire.decode.wire_module_name``) into the module every kernel then
-    finds in ``sys.modules``. Each kernel has its own copy from the fork; extraction cells then
-    carry none of the source."""
+def _compile_module(name, source, filename):
+    """Make the module ``name`` in ``sys.modules`` from ``source`` (the grader's own code, given
+    on the command line); None without a source."""
     if not (name and source):
         return None
+    import linecache
     import types
 
     module = types.ModuleType(name)
-    exec(compile(source, "<robocourse-wire>", "exec"), module.__dict__)  # noqa: S102 - the grader's own encoder
+    module.__file__ = filename
+    # Its lines, for the tracebacks that pass through it (input() raising in a cell).
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+    exec(compile(source, filename, "exec"), module.__dict__)  # noqa: S102 - the grader's own code
     sys.modules[name] = module
     return name
 
@@ -731,52 +731,30 @@ def _warm_caches():
         TransformerManager().transform_cell("x = 1\n")
 
 
-def _prebuild_shell():
-    """Build the kernels' application object and IPython shell once, here, configured as
-    ``_run_kernel`` configures a kernel's: both are traitlets singletons, so each forked
-    kernel finds them built (``IPKernelApp.instance``, ``ZMQInteractiveShell.instance``) and
-    only connects them to its own sockets, instead of building its own (a third of a
-    kernel's start). ``_run_kernel`` ties the shell to its kernel. Neither holds student
-    state: each kernel has the same fresh pair, by fork."""
-    with contextlib.suppress(Exception):  # without them, each kernel builds its own as usual
-        from ipykernel.compiler import XCachingCompiler
-        from ipykernel.kernelapp import IPKernelApp
-        from ipykernel.zmqshell import ZMQInteractiveShell
-        from traitlets.config import Config
+def _prepare(preload, known_modules, wire=("", ""), kernel=""):
+    """Import what every kernel needs, once; returns (the preloaded names, the kernel's modules,
+    the answer encoder's module name).
 
-        IPKernelApp.instance()
-
-        config = Config({"HistoryManager": {"enabled": False}})
-        ZMQInteractiveShell.instance(config=config, compiler_class=XCachingCompiler)
-
-
-def _prepare(preload, known_modules, wire=("", "")):
-    """Import what every kernel needs, once; returns (the preloaded names, the kernel's modules).
-
-    ``known_modules`` is the list a probe found before for this interpreter and these
-    libraries (the grader caches it): importing it directly saves the probe's kernel. A
-    stale list only costs time: a missing name is skipped, a module it lacks is imported
+    ``kernel`` is the source of ``kernel.py``; ``wire`` the answer encoder's module name and
+    source (``robocourse.wire.decode.wire_module_name``): both are compiled here into the
+    modules every kernel finds in ``sys.modules``, so an extraction cell carries no source.
+    ``known_modules`` is the list a probe found before for this interpreter, these libraries
+    and this zygote (the grader caches it): importing it directly saves the probe's kernel.
+    A stale list only costs time: a missing name is skipped, a module it lacks is imported
     by each kernel as it starts.
     """
     import threading
 
-    # A grading kernel has no debugger: while the zygote imports, debugpy reads as not
-    # installed, so ipykernel leaves its optional debugger out (76 ms of imports here, and a
-    # Debugger built by every kernel); a student's own `import debugpy` works as anywhere.
-    blocked = "debugpy" not in sys.modules
-    if blocked:
-        sys.modules["debugpy"] = None
-    try:
-        _preload(["ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger", "IPython.core.interactiveshell"])
-        preload = _preload(preload)
-        modules = known_modules if known_modules else _modules_of_a_kernel()
-        _preload(modules)
-    finally:
-        if blocked and "debugpy" in sys.modules and sys.modules["debugpy"] is None:
-            del sys.modules["debugpy"]
-    wire = _preload_wire(*wire)
+    if _compile_module(KERNEL_MODULE, kernel, "<robocourse-kernel>") is None:
+        raise RuntimeError("the zygote was started without its kernel's source")
+    _preload(["ipykernel.zmqshell", "ipykernel.compiler", "IPython.core.interactiveshell", "jupyter_client.session"])
+    preload = _preload(preload)
+    modules = known_modules if known_modules else _modules_of_a_kernel()
+    _preload(modules)
+    wire = _compile_module(*wire, "<robocourse-wire>")
     _warm_caches()
-    _prebuild_shell()
+    with contextlib.suppress(Exception):  # without it, each kernel builds its own shell
+        _shell()
     if threading.active_count() != 1:  # forking a threaded process would be unsafe
         raise RuntimeError(f"the zygote has {threading.active_count()} threads after its imports")
     # Everything imported so far moves to the collector's permanent generation: a kernel's
@@ -786,11 +764,11 @@ def _prepare(preload, known_modules, wire=("", "")):
     return preload, modules, wire
 
 
-def serve(channel, preload, known_modules=(), wire=("", "")):
+def serve(channel, preload, known_modules=(), wire=("", ""), kernel=""):
     """Serve spawn requests on ``channel`` and on every channel attached through it; return
     when ``channel`` closes (the grader process is gone). An attached channel (a pool worker
     of the same grader run) that closes is dropped."""
-    preload, modules, wire = _prepare(preload, list(known_modules), wire)
+    preload, modules, wire = _prepare(preload, list(known_modules), wire, kernel)
     own_pid_ns = os.open("/proc/self/ns/pid", os.O_RDONLY | os.O_CLOEXEC)
     signal.signal(signal.SIGCHLD, _reap)
     channels = {channel.fileno(): channel}
@@ -867,7 +845,10 @@ elif __name__ == "__main__":
     _channel = socket.socket(fileno=int(sys.argv[1]))
     _known = sys.argv[3].split(",") if len(sys.argv) > 3 else []
     _wire = (sys.argv[4], sys.argv[5]) if len(sys.argv) > 5 else ("", "")
-    serve(_channel, [name for name in sys.argv[2].split(",") if name], [name for name in _known if name], _wire)
+    _kernel = sys.argv[6] if len(sys.argv) > 6 else ""
+    serve(
+        _channel, [name for name in sys.argv[2].split(",") if name], [name for name in _known if name], _wire, _kernel
+    )
     # Its grader is gone: end at once, without finalising an interpreter that holds ipykernel,
     # IPython and numpy (tens of ms the grader would wait for at its own exit).
     sys.stdout.flush()
