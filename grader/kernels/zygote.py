@@ -446,18 +446,29 @@ class _Budget:
         self.cpu_limit = float(config.get("cpu_budget", 60))
         self.memory_limit = int(config["memory_total_bytes"])
         self.peak = 0
+        self._usage = None
+
+    def fresh(self) -> None:
+        """A new wake: the next ``usage`` reads /proc again."""
+        self._usage = None
+
+    def usage(self):
+        """``namespace_usage``, read once per wake (requests and the limits' check share it)."""
+        if self._usage is None:
+            self._usage = namespace_usage()
+        return self._usage
 
     def answer(self, channel, request) -> None:
         """A "charge" (which moves the CPU limit) or "usage" request: reply with the usage."""
         op = request.get("op")
-        cpu, resident, wait, count = namespace_usage()
+        cpu, resident, wait, count = self.usage()
         if op == "charge":
             self.cpu_limit = cpu + float(request["cpu_seconds"])
         _send(channel, {"reply": op, "cpu": cpu, "wait": wait, "memory": resident, "processes": count})
 
     def exceeded(self):
         """ "cpu" or "memory" when the namespace is over a limit now, else None."""
-        cpu, resident, _, _ = namespace_usage()
+        cpu, resident, _, _ = self.usage()
         if resident <= self.memory_limit:
             self.peak = max(self.peak, resident)
         if cpu > self.cpu_limit:
@@ -498,6 +509,7 @@ def _watch(channel, kernel, budget, step):
     while True:
         with contextlib.suppress(InterruptedError):
             poller.poll(step * 1000)
+        budget.fresh()
         _drain_pipe(wake_r)
         code = _reap_ended(kernel)
         killed = _serve_requests(channel, budget)
