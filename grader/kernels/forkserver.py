@@ -69,6 +69,9 @@ KERNEL_SOURCE = Path(__file__).with_name("kernel.py")  # the kernel each forked 
 # sent again (iopub's subscription may reach the kernel after the kernel said idle).
 IOPUB_GRACE_S = 0.03
 _PORTS = {"shell_port": 1, "iopub_port": 2, "stdin_port": 3, "control_port": 4, "hb_port": 5}
+# What the grader talks to a forked kernel over; the relay serves only these (the kernel binds
+# all five, as the protocol has them).
+GRADER_CHANNELS = ("shell", "iopub")
 # CAP_KILL: a kernel's parent-death SIGKILL is sent as if by the dying zygote, with the
 # permission checks of kill(2); without it a kernel (another uid) outlives its zygote.
 # CAP_SYS_PTRACE: each kernel's monitor reads the proportional memory (smaps_rollup) of the
@@ -513,11 +516,13 @@ def _make_client_class():
 
         _async_is_alive = is_alive
 
-        def start_channels(self, shell=True, iopub=True, stdin=True, hb=True, control=True):
-            # No heartbeat thread: liveness comes from the pidfd. A kernel found dead at once
-            # would also stop that thread before it ran, and jupyter_client's thread then spins
-            # re-creating its socket until the process runs out of descriptors.
-            super().start_channels(shell, iopub, stdin, False, control)
+        def start_channels(self, shell=True, iopub=True, stdin=False, hb=False, control=False):
+            # The grader's channels (GRADER_CHANNELS): replies and outputs. No input is ever
+            # answered; interrupt and shutdown end the namespace (_Manager). No heartbeat
+            # thread: liveness comes from the pidfd (a kernel found dead at once would also
+            # stop that thread before it ran, and jupyter_client's thread then spins
+            # re-creating its socket until the process runs out of descriptors).
+            super().start_channels(shell, iopub, stdin, hb, control)
 
         async def wait_for_ready(self, timeout=None):
             return await _handshake(self, timeout)
@@ -598,7 +603,7 @@ class ForkedKernelSandbox(KernelSandbox):
         finally:
             theirs.close()
         self.pid = _pid_of(self._pidfd)
-        await self._attach_monitor(ours, self.pid)
+        await self._attach_monitor(ours, self.pid, ports=[_PORTS[f"{name}_port"] for name in GRADER_CHANNELS])
         client = _make_client_class()(self, context=self._zmq_context())
         client.load_connection_info(dict(connection, transport="ipc", ip=self.relay.ip))
         self.kernel_manager = _Manager(self, client)

@@ -516,9 +516,10 @@ class KernelSandbox:
                 processes=self.limits.processes + 8,
             )
 
-    async def _attach_monitor(self, ours, host_pid: int) -> None:
+    async def _attach_monitor(self, ours, host_pid: int, ports=(1, 2, 3, 4, 5)) -> None:
         """Wait for the monitor's start (moving it into the kernel's cgroup first), then open
-        the relay to the kernel's sockets."""
+        the relay to the kernel's sockets of ``ports`` (a started kernel's manager uses all
+        five; a forked kernel's client only its shell and iopub)."""
         from .monitor import KernelRelay, MonitorLink
 
         monitor = self.monitor = MonitorLink(ours)
@@ -533,7 +534,7 @@ class KernelSandbox:
             raise KernelStartError("the kernel's monitor sent no socket directory")
         relay = self.relay = KernelRelay(
             monitor.sockets_fd,
-            (1, 2, 3, 4, 5),
+            tuple(ports),
             self.limits.message_bytes,
             self._path("relay"),
             self._message_cut,
