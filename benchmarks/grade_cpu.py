@@ -19,16 +19,18 @@ is reported but cannot hold (other processes are busy too); the JSON says which 
 
     python benchmarks/grade_cpu.py --n 100 --jobs 2
 
-Measured on the 2-core development machine, quiet (/proc/stat's cross-check within 0.7 %),
---n 100 --jobs 2, four runs: grade 0.098-0.104 CPU-s per notebook, 0.045-0.048 of it the
-kernels' own, against 0.65-0.68 for plain nbclient: 6.5-6.7x less CPU (target 10x). It was
-0.135 (5.0x) before forked kernels found numpy's random module, ipykernel's application object
-and the IPython shell made in the zygote, before the last code cell's answers went without a
-capture of their own and before the relay ran on asyncio protocols; 0.165 (4.0x) before the
-zygote compiled the answer encoder once and left ipykernel's debugger out; 0.21 before one
-zygote served the whole run. With ``--jobs 1`` the zygote lives in the ``grade`` process
-itself; it is stopped and reaped at exit so that its CPU and its kernels' reach this count
-(earlier it was not, and a ``--jobs 1`` run counted about a third of its CPU).
+Measured on the 2-core development machine, quiet (/proc/stat's cross-check within 1.2 %),
+--n 100 --jobs 2, five runs: grade 0.076-0.095 CPU-s per notebook, 0.022-0.027 of it the
+kernels' own, against 0.72-0.80 for plain nbclient: 8.4-9.9x less CPU (target 10x). It was
+0.098-0.104 (6.5-6.7x) before a forked kernel served the Jupyter protocol from one thread
+(grader/kernels/kernel.py) instead of starting ipykernel's application, 0.135 (5.0x) before
+forked kernels found numpy's random module, ipykernel's application object and the IPython
+shell made in the zygote, before the last code cell's answers went without a capture of their
+own and before the relay ran on asyncio protocols; 0.165 (4.0x) before the zygote compiled the
+answer encoder once and left ipykernel's debugger out; 0.21 before one zygote served the whole
+run. With ``--jobs 1`` the zygote lives in the ``grade`` process itself; it is stopped and
+reaped at exit so that its CPU and its kernels' reach this count (earlier it was not, and a
+``--jobs 1`` run counted about a third of its CPU).
 
 Prints one JSON line: CPU-s per notebook of each run, the ratio (baseline / grade, the target
 is 10x), wall ratios, the kernels' share, /proc/stat's figures, the load before and after.

@@ -7,7 +7,8 @@ pid, network, IPC and UTS namespaces, the read-only system view of ``sandbox.py`
 inside with only the capabilities to build the next layer). For every submission it forks
 a child that isolates itself before anything else runs (its own pid, mount, network, IPC
 and UTS namespaces, fresh tmpfs mounts, limits, a fresh uid, no capabilities, see
-``zygote.py``) and then starts the kernel. A kernel still serves exactly one submission.
+``zygote.py``) and then serves its kernel (``kernel.py``, IPython's shell behind the Jupyter
+protocol on one thread). A kernel still serves exactly one submission.
 
 ``ForkedKernelSandbox`` is a ``KernelSandbox`` whose kernel comes from the zygote: the
 same interface (``ready``, ``kill_now``, ``close``, ``log_tail``, ``charge``, ``usage``), so

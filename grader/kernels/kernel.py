@@ -51,6 +51,9 @@ class Stream(io.TextIOBase):
     Written by the cell (``print``) and by ``Descriptors``' thread (what reached file
     descriptor 1 or 2 directly); a lock keeps the two apart."""
 
+    encoding = "UTF-8"
+    errors = "strict"
+
     def __init__(self, kernel, name: str, fd: int):
         import threading
 
@@ -64,14 +67,6 @@ class Stream(io.TextIOBase):
     @property
     def name(self) -> str:
         return self._name
-
-    @property
-    def encoding(self) -> str:
-        return "UTF-8"
-
-    @property
-    def errors(self) -> str:
-        return "strict"
 
     def writable(self) -> bool:
         return True
