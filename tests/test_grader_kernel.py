@@ -117,3 +117,26 @@ def test_the_outputs_compared_are_the_expected_ones(both):
     assert started[10] == [{"stream": "stdout", "text": "b\n"}]
     assert started[12][0]["text"] == "'awaited'"
     assert started[-1] == [{"stream": "stdout", "text": "written to fd 1\nfrom a child process\n"}]
+
+
+def test_output_from_two_threads_at_once_arrives_whole():
+    """What reaches file descriptor 1 while the cell displays (two threads publishing on one
+    socket) all arrives, and the kernel goes on."""
+    from robocourse.grader.kernels.forkserver import ForkedKernelSandbox, Zygote
+
+    cells = [
+        "import os, threading\nfrom IPython.display import display\n"
+        "def spam():\n    for _ in range(2000):\n        os.write(1, b'x' * 100 + b'\\n')\n"
+        "writer = threading.Thread(target=spam)\nwriter.start()\n"
+        "for i in range(300):\n    display(i)\nwriter.join()",
+        "print('alive')",
+    ]
+    zygote = Zygote()
+    try:
+        first, second = asyncio.run(_outputs(ForkedKernelSandbox(Limits(), zygote=zygote), cells))
+    finally:
+        zygote.close()
+    text = "".join(output.get("text", "") for output in first if output.get("stream") == "stdout")
+    assert text == ("x" * 100 + "\n") * 2000
+    assert [output["text"] for output in first if "display_data" in output] == [str(i) for i in range(300)]
+    assert second == [{"stream": "stdout", "text": "alive\n"}]

@@ -168,14 +168,35 @@ def _enable_gui(shell):
     return enable_gui
 
 
+def _locked(sock):
+    """``sock`` (a zmq socket) as one whose sends are serialised by a lock: zmq sockets are not
+    thread-safe, and a lock makes their use from two threads safe."""
+    import threading
+
+    import zmq
+
+    class LockedSocket(zmq.Socket):
+        _send_lock = None
+
+        def send_multipart(self, *args, **kwargs):
+            with self._send_lock:
+                return super().send_multipart(*args, **kwargs)
+
+        def send(self, *args, **kwargs):
+            with self._send_lock:
+                return super().send(*args, **kwargs)
+
+    locked = LockedSocket.shadow(sock.underlying)
+    locked._send_lock = threading.RLock()
+    return locked
+
+
 class Kernel:
     """One kernel: its sockets, its session, the shell; ``run`` serves until told to stop."""
 
     eventloop = None  # no GUI event loop integration (the shell looks for one on exit)
 
     def __init__(self, connection: dict, shell):
-        import threading
-
         import zmq
         from jupyter_client.session import Session
 
@@ -189,8 +210,9 @@ class Kernel:
             sock.linger = 1000
             sock.bind(f"{connection['transport']}://{connection['ip']}-{connection[name + '_port']}")
             self.sockets[name] = sock
-        self.iopub_socket = self.sockets["iopub"]
-        self._publishing = threading.Lock()
+        # Two threads publish (the cell's, and the descriptors' through the streams): every
+        # send on iopub, the shell's displays and errors included, takes one lock.
+        self.iopub_socket = _locked(self.sockets["iopub"])
         self.execution_count = 0
         self.shell = shell
         self._tie(shell)
@@ -242,16 +264,15 @@ class Kernel:
         return self.shell.parent_header
 
     def publish(self, msg_type: str, content: dict, parent, *, metadata=None, buffers=None) -> None:
-        with self._publishing:  # the streams flush from the descriptors' thread too
-            self.session.send(
-                self.iopub_socket,
-                msg_type,
-                content,
-                parent,
-                ident=self._topic(msg_type),
-                metadata=metadata,
-                buffers=buffers,
-            )
+        self.session.send(
+            self.iopub_socket,
+            msg_type,
+            content,
+            parent,
+            ident=self._topic(msg_type),
+            metadata=metadata,
+            buffers=buffers,
+        )
 
     def run(self) -> None:
         """Serve shell, control and heartbeat requests until a shutdown request or ``exit()``."""
