@@ -140,3 +140,38 @@ def test_output_from_two_threads_at_once_arrives_whole():
     assert text == ("x" * 100 + "\n") * 2000
     assert [output["text"] for output in first if "display_data" in output] == [str(i) for i in range(300)]
     assert second == [{"stream": "stdout", "text": "alive\n"}]
+
+
+def test_a_cell_that_closes_its_descriptors_leaves_a_quiet_kernel():
+    """Closing descriptors 1 and 2 (and the pipes behind them) neither stops print nor sets the
+    kernel spinning: the next cell, asleep for a second, costs next to no CPU."""
+    from robocourse.grader.kernels.execute import execute_notebook_async
+    from robocourse.grader.kernels.forkserver import ForkedKernelSandbox, Zygote
+
+    nb = new_notebook(
+        cells=[
+            new_code_cell("import os\nos.close(1)\nos.close(2)"),
+            new_code_cell(  # and the pipes' other ends, which the kernel reads
+                "for fd in os.listdir('/proc/self/fd'):\n"
+                "    try:\n"
+                "        if os.readlink(f'/proc/self/fd/{fd}').startswith('pipe:'):\n"
+                "            os.close(int(fd))\n"
+                "    except OSError:  # the listing's own descriptor, gone\n"
+                "        pass"
+            ),
+            new_code_cell("import time\ntime.sleep(1)\nanswer = 42"),
+            new_code_cell("print('still printing')"),
+        ]
+    )
+    zygote = Zygote()
+    try:
+        sandbox = ForkedKernelSandbox(Limits(), zygote=zygote)
+        requests = [{"name": "answer", "encoding": {"type": "numeric"}}]
+        result = asyncio.run(execute_notebook_async(nb, requests, Limits(), sandbox=sandbox))
+    finally:
+        zygote.close()
+    assert result.status == "graded", (result.reason, result.log)
+    assert "still printing" in result.log
+    assert [cell["error"] for cell in result.cells] == [None] * 4, result.cells
+    asleep = result.cells[2]
+    assert asleep["cpu_seconds"] < 0.5, result.cells

@@ -132,11 +132,17 @@ class Descriptors:
         poller = select.poll()
         for fd in self._ends:
             poller.register(fd, select.POLLIN)
-        while True:
+        watched = set(self._ends)
+        while watched:
             poller.poll()
-            self.drain()
+            for fd in self.drain():  # its every writer closed it (os.close(1)): nothing more comes
+                if fd in watched:
+                    poller.unregister(fd)
+                    watched.discard(fd)
 
-    def drain(self) -> None:
+    def drain(self) -> list:
+        """Read what the pipes hold now into the streams; the pipes found closed."""
+        closed = []
         with self._lock:
             for fd, (stream, decoder) in self._ends.items():
                 while True:
@@ -144,9 +150,13 @@ class Descriptors:
                         data = os.read(fd, 1 << 16)
                     except BlockingIOError:
                         break
+                    except OSError:  # the cell closed the pipe's descriptor itself
+                        data = b""
                     if not data:
+                        closed.append(fd)
                         break
                     stream.write(decoder.decode(data))
+        return closed
 
 
 def _no_input(*_args, **_kwargs):
