@@ -34,6 +34,8 @@ CELLS = [
     "class Shown:\n    def _repr_html_(self):\n        return '<i>shown</i>'\n"
     "    def __repr__(self):\n        return 'Shown'\nShown()",
     "get_ipython().kernel is not None, get_ipython().execution_count",
+    "import sys\nhasattr(sys.stdout, 'buffer'), sys.stdout.writable(), sys.stdout.readable(), sys.stdout.closed",
+    "import signal, os\nos.kill(os.getpid(), signal.SIGINT)\nimport time\ntime.sleep(1)",
     "import os\nos.write(1, b'written to fd 1\\n')\n_ = os.system('echo from a child process')",
 ]
 _ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
