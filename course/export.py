@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import html
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -230,19 +231,27 @@ def execute(notebook, workdir, *, timeout: float = 600.0):
 
     A failing cell does not stop the run: its error stays in the cell's output, as in Jupyter.
     """
-    import nbclient
+    import tempfile
 
-    # the shell channel is polled every second: under load a reply whose wake-up was missed
-    # (seen with widgets in a cell) is then found at once instead of after nbclient's 5 s default
-    client = nbclient.NotebookClient(
-        notebook,
-        timeout=timeout,
-        kernel_name="python3",
-        allow_errors=True,
-        shell_timeout_interval=1,
-        resources={"metadata": {"path": str(workdir)}},
-    )
-    client.execute()
+    import nbclient
+    from jupyter_client import AsyncKernelManager
+
+    # The kernel's sockets are files in a private directory (IPC), not TCP ports on localhost
+    # that any local user could reach (ipykernel warns about those); the path is absolute, as
+    # the kernel runs in `workdir`.
+    with tempfile.TemporaryDirectory(prefix="robocourse-kernel-") as sockets:
+        manager = AsyncKernelManager(kernel_name="python3", transport="ipc", ip=os.path.join(sockets, "kernel"))
+        # the shell channel is polled every second: under load a reply whose wake-up was missed
+        # (seen with widgets in a cell) is then found at once instead of after nbclient's 5 s default
+        client = nbclient.NotebookClient(
+            notebook,
+            km=manager,
+            timeout=timeout,
+            allow_errors=True,
+            shell_timeout_interval=1,
+            resources={"metadata": {"path": str(workdir)}},
+        )
+        client.execute()
     return notebook
 
 
