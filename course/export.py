@@ -234,18 +234,19 @@ def execute(notebook, workdir, *, timeout: float = 600.0):
     import tempfile
 
     import nbclient
-    from jupyter_client import AsyncKernelManager
+    from traitlets.config import Config
 
     # The kernel's sockets are files in a private directory (IPC), not TCP ports on localhost
     # that any local user could reach (ipykernel warns about those); the path is absolute, as
-    # the kernel runs in `workdir`.
+    # the kernel runs in `workdir`. nbclient makes (and so shuts down) the kernel manager.
     with tempfile.TemporaryDirectory(prefix="robocourse-kernel-") as sockets:
-        manager = AsyncKernelManager(kernel_name="python3", transport="ipc", ip=os.path.join(sockets, "kernel"))
+        sockets_config = {"transport": "ipc", "ip": os.path.join(sockets, "kernel")}
         # the shell channel is polled every second: under load a reply whose wake-up was missed
         # (seen with widgets in a cell) is then found at once instead of after nbclient's 5 s default
         client = nbclient.NotebookClient(
             notebook,
-            km=manager,
+            config=Config({"KernelManager": sockets_config}),
+            kernel_name="python3",
             timeout=timeout,
             allow_errors=True,
             shell_timeout_interval=1,

@@ -199,3 +199,31 @@ def test_a_kept_notebook_is_trusted_only_when_this_run_executed_it(tmp_path, mon
     (tmp_path / "jupyter").mkdir(exist_ok=True)  # the as-given case made no secret yet
     notary = NotebookNotary(data_dir=str(tmp_path / "jupyter"))
     assert notary.check_signature(kept) == executed
+
+
+def test_a_chapters_kernel_listens_on_private_sockets_and_is_gone_after(tmp_path):
+    """The kernel that runs a chapter uses IPC sockets (no TCP port on localhost) and is shut
+    down when the chapter has run: no child process is left behind."""
+    import contextlib
+    import os
+
+    from nbformat.v4 import new_code_cell, new_notebook
+
+    nb = new_notebook(
+        cells=[
+            new_code_cell(
+                "import json, sys\nconnection = json.load(open(sys.argv[sys.argv.index('-f') + 1]))\n"
+                "print(connection['transport'], connection['ip'].startswith('/'))"
+            )
+        ]
+    )
+    export.execute(nb, tmp_path)
+    assert nb.cells[0].outputs[0]["text"] == "ipc True\n"
+    kernels = []  # other tests in this process may have left a zygote: look for kernels only
+    for task in os.listdir("/proc/self/task"):
+        with open(f"/proc/self/task/{task}/children") as handle:
+            for pid in handle.read().split():
+                with contextlib.suppress(OSError), open(f"/proc/{pid}/cmdline", "rb") as cmdline:
+                    if b"ipykernel_launcher" in cmdline.read():
+                        kernels.append(pid)
+    assert kernels == []
