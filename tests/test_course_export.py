@@ -201,12 +201,25 @@ def test_a_kept_notebook_is_trusted_only_when_this_run_executed_it(tmp_path, mon
     assert notary.check_signature(kept) == executed
 
 
-def test_a_chapters_kernel_listens_on_private_sockets_and_is_gone_after(tmp_path):
-    """The kernel that runs a chapter uses IPC sockets (no TCP port on localhost) and is shut
-    down when the chapter has run: no child process is left behind."""
+def _kernel_children() -> set:
+    """This process's children that are Jupyter kernels."""
     import contextlib
     import os
 
+    kernels = set()
+    for task in os.listdir("/proc/self/task"):
+        with open(f"/proc/self/task/{task}/children") as handle:
+            for pid in handle.read().split():
+                with contextlib.suppress(OSError), open(f"/proc/{pid}/cmdline", "rb") as cmdline:
+                    if b"ipykernel_launcher" in cmdline.read():
+                        kernels.add(pid)
+    return kernels
+
+
+def test_a_chapters_kernel_listens_on_private_sockets_and_is_gone_after(tmp_path):
+    """The kernel that runs a chapter uses IPC sockets (no TCP port on localhost) and is shut
+    down when the chapter has run: it leaves no process behind (other tests of this process
+    may have left theirs: only a new one counts)."""
     from nbformat.v4 import new_code_cell, new_notebook
 
     nb = new_notebook(
@@ -217,13 +230,7 @@ def test_a_chapters_kernel_listens_on_private_sockets_and_is_gone_after(tmp_path
             )
         ]
     )
+    before = _kernel_children()
     export.execute(nb, tmp_path)
     assert nb.cells[0].outputs[0]["text"] == "ipc True\n"
-    kernels = []  # other tests in this process may have left a zygote: look for kernels only
-    for task in os.listdir("/proc/self/task"):
-        with open(f"/proc/self/task/{task}/children") as handle:
-            for pid in handle.read().split():
-                with contextlib.suppress(OSError), open(f"/proc/{pid}/cmdline", "rb") as cmdline:
-                    if b"ipykernel_launcher" in cmdline.read():
-                        kernels.append(pid)
-    assert kernels == []
+    assert _kernel_children() - before == set()
