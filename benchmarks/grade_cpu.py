@@ -19,8 +19,8 @@ is reported but cannot hold (other processes are busy too); the JSON says which 
 
     python benchmarks/grade_cpu.py --n 100 --jobs 2
 
-Measured on the 2-core development machine, quiet (/proc/stat's cross-check within 1.2 %),
---n 100 --jobs 2, five runs: grade 0.076-0.095 CPU-s per notebook, 0.022-0.027 of it the
+Measured on the 2-core development machine, quiet (/proc/stat's cross-check within 1.4 %),
+--n 100 --jobs 2, seven runs: grade 0.076-0.095 CPU-s per notebook, 0.022-0.027 of it the
 kernels' own, against 0.72-0.80 for plain nbclient: 8.4-9.9x less CPU (target 10x). It was
 0.098-0.104 (6.5-6.7x) before a forked kernel served the Jupyter protocol from one thread
 (grader/kernels/kernel.py) instead of starting ipykernel's application, 0.135 (5.0x) before
