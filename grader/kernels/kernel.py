@@ -242,6 +242,8 @@ class Kernel:
     def _tie(self, shell) -> None:
         """Bind the shell's output to this kernel, as ipykernel's kernel binds its own."""
         shell.kernel = self
+        shell.profile_dir = profile_dir()
+        shell.init_environment()  # TERM, CLICOLOR, PAGER, GIT_PAGER, as ipykernel sets them
         for part, topic in ((shell.displayhook, "execute_result"), (shell.display_pub, "display_data")):
             part.session, part.pub_socket, part.topic = self.session, self.iopub_socket, self._topic(topic)
         shell.enable_gui = _enable_gui(shell)  # ipykernel's looks for ipykernel's kernel
@@ -329,10 +331,14 @@ class Kernel:
     def _busy(self, msg) -> None:
         self.publish("status", {"execution_state": "busy"}, msg)
 
-    def _idle(self, msg) -> None:
+    def flush_output(self) -> None:
+        """Send every output the request made: what waits in the pipes and in the streams."""
         self.descriptors.drain()
         for stream in self.streams:
             stream.flush()
+
+    def _idle(self, msg) -> None:
+        self.flush_output()
         self.publish("status", {"execution_state": "idle"}, msg)
 
     def kernel_info(self) -> dict:
@@ -370,9 +376,7 @@ class Kernel:
             result = shell.run_cell(code, store_history=store_history, silent=silent)
         finally:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
-        self.descriptors.drain()
-        for stream in self.streams:
-            stream.flush()
+        self.flush_output()  # before the reply, as a cell's output comes before its end
         error = result.error_before_exec if result.error_before_exec is not None else result.error_in_exec
         reply = {"execution_count": shell.execution_count - 1}
         if result.success and not getattr(shell, "_last_traceback_during_displayhook", False):
@@ -408,13 +412,10 @@ def serve(connection_file: str, shell) -> int:
     returns the process's exit code."""
     with open(connection_file) as handle:
         connection = json.load(handle)
-    shell.profile_dir = profile_dir()
-    shell.init_environment()  # TERM, CLICOLOR, PAGER, GIT_PAGER, as ipykernel sets them
     kernel = Kernel(connection, shell)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         kernel.run()
     finally:
-        for stream in kernel.streams:
-            stream.flush()
+        kernel.flush_output()
     return 0

@@ -690,11 +690,9 @@ def _modules_of_a_kernel():
                     ),
                     handle,
                 )
-            kernel = sys.modules[KERNEL_MODULE]
             shell = _shell()
-            shell.profile_dir = kernel.profile_dir()
             with open("/tmp/probe/kernel.json") as handle:
-                kernel.Kernel(json.load(handle), shell)
+                sys.modules[KERNEL_MODULE].Kernel(json.load(handle), shell)
             with contextlib.suppress(Exception):
                 _fresh_random_streams()
                 shell.run_cell("pass", store_history=False)
