@@ -63,7 +63,7 @@ from ..extract import (
 # re-exported: the statuses an execution can end in, and those the grader retries
 from ..status import EXECUTION_STATUSES as STATUSES  # noqa: F401
 from ..status import GRADER_SIDE_STATUSES  # noqa: F401
-from .sandbox import KernelSandbox, Limits
+from .sandbox import KernelProtocolError, KernelSandbox, Limits
 
 # The wall-clock backstop fired: the kernel counts as starved (grader-overload) when it was
 # running or ready to run for at least this share of the wall time, else as waiting (timeout).
@@ -394,9 +394,12 @@ async def execute_notebook_async(
 
 
 def _raised_by_messaging(error: BaseException) -> bool:
-    """Whether an exception came out of jupyter_client or zmq reading the kernel's messages."""
+    """Whether an exception came out of reading the kernel's messages (the grader's channels,
+    jupyter_client or zmq)."""
     import traceback
 
+    if isinstance(error, KernelProtocolError):
+        return True
     frames = traceback.extract_tb(error.__traceback__)
     return bool(frames) and any(
         ("jupyter_client" in frame.filename or "/zmq/" in frame.filename) for frame in frames[-3:]

@@ -329,14 +329,43 @@ def _worker_main(
     asyncio.run(main())
 
 
+def _worker_context():
+    """How a pool worker starts: forked from this process when no other thread runs here (the
+    CLI's case: the workers are started before the first job is queued), spawned otherwise.
+
+    A forked worker starts with what this process has imported and built: the kernel client
+    classes (``prepare_worker_imports``), nbformat's compiled schema, the sandbox probe. A
+    spawned one pays a new interpreter and all of that again, about 0.3 CPU-s a worker. A fork
+    beside another thread could copy a lock that thread holds, so then a worker is spawned.
+    """
+    import threading
+
+    if threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods():
+        prepare_worker_imports()
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("spawn")
+
+
+def prepare_worker_imports() -> None:
+    """Import and build here what every worker needs for its first kernel (a forked worker
+    inherits it)."""
+    from .execute import _make_client_class as notebook_client_class
+    from .forkserver import _make_client_class as kernel_client_class
+    from .sandbox import grader_session_class
+
+    notebook_client_class()
+    kernel_client_class()
+    grader_session_class()
+
+
 class LocalExecutor(Executor):
     """A pool of ``jobs`` worker processes on this machine (default: one per core).
 
     Each worker runs up to ``per_worker`` notebooks at once and keeps as many spare
     kernels starting: a notebook mostly waits on its kernel, so two per core keep the
     cores busy. ``overrun_s`` is how far past a job's own limits its worker is killed.
-    Workers are spawned processes, so a script that uses the pool needs the usual
-    ``if __name__ == "__main__":`` guard.
+    Workers are forked, or spawned when other threads run here (``_worker_context``), so a
+    script that uses the pool needs the usual ``if __name__ == "__main__":`` guard.
     """
 
     def __init__(
@@ -360,7 +389,7 @@ class LocalExecutor(Executor):
             require_sandbox()  # fail here, loudly, not once per job in the workers
         self.allow_unsandboxed, self.overrun_s, self.fork = allow_unsandboxed, overrun_s, fork
         self.per_worker, self.spares = per_worker, per_worker if warm else 0
-        self._context = multiprocessing.get_context("spawn")
+        self._context = multiprocessing.get_context("spawn")  # the queues'; a worker's: _worker_context
         self._outbox = self._context.Queue()
         self._workers: dict[int, tuple] = {}  # worker id -> (process, inbox)
         self._next_id = 0
@@ -371,7 +400,7 @@ class LocalExecutor(Executor):
         # One zygote for the whole run (this process's): each worker forks its kernels
         # there over a channel of its own, instead of paying a zygote's start-up itself.
         zygote = _zygote_channel(self.fork)
-        process = self._context.Process(
+        process = _worker_context().Process(
             target=_worker_main,
             name=f"robocourse-grader-{worker_id}",
             daemon=True,

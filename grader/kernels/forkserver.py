@@ -54,6 +54,8 @@ from .sandbox import (
     MiB,
     bind_args,
     environment_args,
+    grader_client_class,
+    grader_session_class,
     kernel_environment,
     python_roots,
     require_sandbox,
@@ -392,6 +394,23 @@ class AttachedZygote(Zygote):
 _zygotes: dict[tuple, Zygote] = {}
 _zygotes_lock = threading.Lock()
 _closing_registered = False
+_parents: list[Zygote] = []  # in a forked child: the parent's zygotes, kept only so nothing closes them
+
+
+def _forget_parent_zygotes() -> None:
+    """In a forked child (a pool worker): the zygotes here are the parent's. Drop this copy of
+    their channels (the parent keeps its own, so nothing reaches them) and stop nothing."""
+    global _zygotes_lock
+    _zygotes_lock = threading.Lock()
+    for zygote in _zygotes.values():
+        zygote._retired = True
+        with contextlib.suppress(OSError):
+            zygote._channel.close()
+        _parents.append(zygote)
+    _zygotes.clear()
+
+
+os.register_at_fork(after_in_child=_forget_parent_zygotes)
 
 
 def attach_shared_zygote(channel: socket.socket, python: str | None = None, preload=DEFAULT_PRELOAD) -> None:
@@ -503,9 +522,7 @@ async def _handshake(client, timeout=None):
 
 @functools.lru_cache(maxsize=1)  # one class per process: building a traitlets class costs ~1 ms
 def _make_client_class():
-    from jupyter_client.asynchronous import AsyncKernelClient
-
-    class PidfdKernelClient(AsyncKernelClient):
+    class PidfdKernelClient(grader_client_class()):
         """A kernel client that knows its kernel is alive from the kernel's pidfd."""
 
         def __init__(self, sandbox, **kwargs):
@@ -605,7 +622,7 @@ class ForkedKernelSandbox(KernelSandbox):
             theirs.close()
         self.pid = _pid_of(self._pidfd)
         await self._attach_monitor(ours, self.pid, ports=[_PORTS[f"{name}_port"] for name in GRADER_CHANNELS])
-        client = _make_client_class()(self, context=self._zmq_context())
+        client = _make_client_class()(self, context=self._zmq_context(), session=grader_session_class()())
         client.load_connection_info(dict(connection, transport="ipc", ip=self.relay.ip))
         self.kernel_manager = _Manager(self, client)
         return self.kernel_manager
