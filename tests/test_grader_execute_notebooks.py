@@ -66,6 +66,19 @@ def test_saved_outputs_are_dropped_and_sources_joined(tmp_path):
     assert node.cells[1].outputs == [] and node.cells[2].source == "R = ...\nR = 1"
 
 
+def test_a_loaded_notebook_is_a_private_copy_of_the_dict_it_came_from():
+    nb = honest()
+    nb.cells[1].outputs = [nbformat.v4.new_output("stream", text="saved")]
+    data = json.loads(nbformat.writes(nb))
+    data["cells"][2]["source"] = ["R = ...\n", "R = 1"]
+    before = json.dumps(data, sort_keys=True)
+    node = load_notebook(data)
+    node.cells[2].metadata["changed"] = True
+    node.metadata["changed"] = True
+    assert node.cells[1].outputs == [] and node.cells[2].source == "R = ...\nR = 1"
+    assert json.dumps(data, sort_keys=True) == before  # the caller's dict is as it was
+
+
 def test_deleted_and_duplicated_answer_cells_are_named():
     nb = honest()
     nb.cells.append(nbformat.v4.new_code_cell("R = 2", metadata={"robocourse": {"answer": "R"}}))

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import copy
 import functools
 import json
 import os
@@ -150,7 +149,7 @@ def load_notebook(nb, max_bytes: int = NOTEBOOK_MAX_BYTES, *, validated: bool = 
             raise InvalidNotebookError(f"the notebook is {len(nb)} characters; the limit is {max_bytes}")
         data = _parse_json(nb)
     elif isinstance(nb, dict):
-        data = copy.deepcopy(dict(nb))
+        data = nb  # nbformat.from_dict below copies every dict and list of it
     else:
         raise InvalidNotebookError(f"a notebook must be a path or a notebook, not {type(nb).__name__}")
     if not isinstance(data, dict):
