@@ -336,7 +336,9 @@ def _worker_context():
     A forked worker starts with what this process has imported and built: the kernel client
     classes (``prepare_worker_imports``), nbformat's compiled schema, the sandbox probe. A
     spawned one pays a new interpreter and all of that again, about 0.3 CPU-s a worker. A fork
-    beside another thread could copy a lock that thread holds, so then a worker is spawned.
+    beside another Python thread could copy a lock that thread holds, so then a worker is
+    spawned. (numpy's OpenBLAS keeps idle threads of its own; its fork handler resets its pool
+    in the child, the case multiprocessing's fork start has always met.)
     """
     import threading
 
