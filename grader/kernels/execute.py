@@ -62,7 +62,8 @@ from ..extract import (
 # re-exported: the statuses an execution can end in, and those the grader retries
 from ..status import EXECUTION_STATUSES as STATUSES  # noqa: F401
 from ..status import GRADER_SIDE_STATUSES  # noqa: F401
-from .sandbox import KernelProtocolError, KernelSandbox, Limits
+from .client import KernelProtocolError
+from .sandbox import KernelSandbox, Limits
 
 # The wall-clock backstop fired: the kernel counts as starved (grader-overload) when it was
 # running or ready to run for at least this share of the wall time, else as waiting (timeout).

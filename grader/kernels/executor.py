@@ -351,9 +351,9 @@ def _worker_context():
 def prepare_worker_imports() -> None:
     """Import and build here what every worker needs for its first kernel (a forked worker
     inherits it)."""
+    from .client import grader_session_class
     from .execute import _make_client_class as notebook_client_class
     from .forkserver import _make_client_class as kernel_client_class
-    from .sandbox import grader_session_class
 
     notebook_client_class()
     kernel_client_class()

@@ -47,6 +47,7 @@ from pathlib import Path
 
 from robocourse.wire import encoder_source, wire_module_name
 
+from .client import grader_client_class, grader_session_class
 from .sandbox import (
     SOCKET_DIR,
     KernelSandbox,
@@ -54,8 +55,6 @@ from .sandbox import (
     MiB,
     bind_args,
     environment_args,
-    grader_client_class,
-    grader_session_class,
     kernel_environment,
     python_roots,
     require_sandbox,

@@ -54,6 +54,8 @@ from typing import TYPE_CHECKING
 
 from robocourse.errors import UserError
 
+from .client import grader_client_class, grader_session_class
+
 if TYPE_CHECKING:
     from .monitor import KernelRelay, MonitorLink
 
@@ -81,10 +83,6 @@ class SandboxUnavailableError(UserError, RuntimeError):
 
 class KernelStartError(RuntimeError):
     """A sandboxed kernel did not start or did not answer within the start-up timeout."""
-
-
-class KernelProtocolError(RuntimeError):
-    """A kernel sent a message the grader could not read as a Jupyter message."""
 
 
 @dataclass(frozen=True)
@@ -405,91 +403,6 @@ async def _sandbox_child(process, timeout: float = 10.0) -> int:
         if asyncio.get_running_loop().time() > deadline:
             raise KernelStartError(f"bwrap did not start the sandbox within {timeout} s")
         await asyncio.sleep(0.005)
-
-
-@lru_cache(maxsize=1)  # one class per process (traitlets classes cost to build)
-def grader_session_class():
-    """jupyter_client's ``Session`` for the grader's end of a kernel's channels.
-
-    It reads a message as jupyter_client does (the signature checked, replays refused), but
-    leaves the dates of its headers as the strings they arrived as: nothing in the grader
-    reads them, and turning each into a ``datetime`` walks both headers with a regex and
-    dateutil, for every message. A message it cannot read raises ``KernelProtocolError``.
-    """
-    from hmac import compare_digest
-
-    from jupyter_client.session import Session
-
-    class GraderSession(Session):
-        def deserialize(self, msg_list, content=True, copy=True):
-            try:
-                return self._deserialize(msg_list, content, copy)
-            except Exception as error:  # noqa: BLE001 - whatever the kernel's bytes broke
-                raise KernelProtocolError(f"{type(error).__name__}: {error}") from None
-
-        def _deserialize(self, msg_list, content, copy):
-            if not copy:  # pyzmq frames: the first five are read here, so make them bytes
-                msg_list = [bytes(frame.bytes) for frame in msg_list[:5]] + list(msg_list[5:])
-            if len(msg_list) < 5:
-                raise TypeError("malformed message, must have at least 5 elements")
-            if self.auth is not None:
-                signature = msg_list[0]
-                if not signature:
-                    raise ValueError("Unsigned Message")
-                if signature in self.digest_history:
-                    raise ValueError(f"Duplicate Signature: {signature!r}")
-                if content:
-                    self._add_digest(signature)
-                if not compare_digest(signature, self.sign(msg_list[1:5])):
-                    raise ValueError(f"Invalid Signature: {signature!r}")
-            header = self.unpack(msg_list[1])
-            return {
-                "header": header,
-                "msg_id": header["msg_id"],
-                "msg_type": header["msg_type"],
-                "parent_header": self.unpack(msg_list[2]),
-                "metadata": self.unpack(msg_list[3]),
-                "content": self.unpack(msg_list[4]) if content else msg_list[4],
-                "buffers": [memoryview(part) for part in msg_list[5:]],
-            }
-
-    return GraderSession
-
-
-@lru_cache(maxsize=1)
-def grader_client_class():
-    """jupyter_client's asyncio kernel client for the grader's end of a kernel's channels, whose
-    ``get_msg`` takes a message that is already waiting at once.
-
-    jupyter_client's ``get_msg`` polls the socket (a poller, its futures and timer) and then
-    receives (another future), even when the kernel's messages wait in a queue, as they do
-    while a worker serves its other notebook. Only when none waits does it go that way here.
-    Either way a message is taken without suspending, so a reader that is cancelled (nbclient
-    cancels its output reader) never loses one.
-    """
-    import zmq
-    from jupyter_client.asynchronous import AsyncKernelClient
-    from jupyter_client.channels import AsyncZMQSocketChannel
-    from traitlets import Type
-
-    class GraderChannel(AsyncZMQSocketChannel):
-        _ready = None  # a plain (blocking-API) socket on the same zmq socket, for what waits
-
-        async def get_msg(self, timeout=None):
-            if self._ready is None:
-                self._ready = zmq.Socket.shadow(self.socket.underlying)
-            try:
-                frames = self._ready.recv_multipart(zmq.NOBLOCK)
-            except zmq.Again:
-                return await super().get_msg(timeout)
-            _, message = self.session.feed_identities(frames)
-            return self.session.deserialize(message)
-
-    class GraderKernelClient(AsyncKernelClient):
-        shell_channel_class = Type(GraderChannel)
-        iopub_channel_class = Type(GraderChannel)
-
-    return GraderKernelClient
 
 
 class KernelSandbox:
