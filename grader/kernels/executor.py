@@ -343,7 +343,6 @@ def _worker_context():
     import threading
 
     if threading.active_count() == 1 and "fork" in multiprocessing.get_all_start_methods():
-        prepare_worker_imports()
         return multiprocessing.get_context("fork")
     return multiprocessing.get_context("spawn")
 
@@ -351,13 +350,11 @@ def _worker_context():
 def prepare_worker_imports() -> None:
     """Import and build here what every worker needs for its first kernel (a forked worker
     inherits it)."""
-    from .client import grader_session_class
     from .execute import _make_client_class as notebook_client_class
     from .forkserver import _make_client_class as kernel_client_class
 
     notebook_client_class()
     kernel_client_class()
-    grader_session_class()
 
 
 class LocalExecutor(Executor):
@@ -402,7 +399,10 @@ class LocalExecutor(Executor):
         # One zygote for the whole run (this process's): each worker forks its kernels
         # there over a channel of its own, instead of paying a zygote's start-up itself.
         zygote = _zygote_channel(self.fork)
-        process = _worker_context().Process(
+        context = _worker_context()
+        if context.get_start_method() == "fork":
+            prepare_worker_imports()
+        process = context.Process(
             target=_worker_main,
             name=f"robocourse-grader-{worker_id}",
             daemon=True,

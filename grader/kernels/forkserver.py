@@ -47,7 +47,7 @@ from pathlib import Path
 
 from robocourse.wire import encoder_source, wire_module_name
 
-from .client import grader_client_class, grader_session_class
+from .client import grader_client_class
 from .sandbox import (
     SOCKET_DIR,
     KernelSandbox,
@@ -621,7 +621,7 @@ class ForkedKernelSandbox(KernelSandbox):
             theirs.close()
         self.pid = _pid_of(self._pidfd)
         await self._attach_monitor(ours, self.pid, ports=[_PORTS[f"{name}_port"] for name in GRADER_CHANNELS])
-        client = _make_client_class()(self, context=self._zmq_context(), session=grader_session_class()())
+        client = _make_client_class()(self, context=self._zmq_context())
         client.load_connection_info(dict(connection, transport="ipc", ip=self.relay.ip))
         self.kernel_manager = _Manager(self, client)
         return self.kernel_manager

@@ -54,7 +54,7 @@ from typing import TYPE_CHECKING
 
 from robocourse.errors import UserError
 
-from .client import grader_client_class, grader_session_class
+from .client import grader_client_class
 
 if TYPE_CHECKING:
     from .monitor import KernelRelay, MonitorLink
@@ -564,7 +564,7 @@ class KernelSandbox:
         else:
             work_dir = os.path.join(self._base, "work")
             os.makedirs(work_dir, mode=0o700)
-        manager = AsyncKernelManager(transport="ipc", context=self._zmq_context(), session=grader_session_class()())
+        manager = AsyncKernelManager(transport="ipc", context=self._zmq_context())
         manager.client_factory = grader_client_class()
         manager.connection_file = os.path.join(self._connection_dir, "kernel.json")
         manager.ip = SOCKET_DIR + "/ipc" if self.sandboxed else os.path.join(self._connection_dir, "ipc")
