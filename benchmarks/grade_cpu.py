@@ -22,8 +22,9 @@ is reported but cannot hold (other processes are busy too); the JSON says which 
 Measured on the 2-core development machine, quiet (/proc/stat's cross-check within 2.6 %),
 --n 100 --jobs 2, thirteen runs: grade 0.056-0.068 CPU-s per notebook, 0.019-0.023 of it the
 kernels' own, against 0.624-0.744 for plain nbclient: 9.9-11.6x less CPU (target 10x; eleven
-of the thirteen reached it). It was 0.069-0.071 (9.3-9.5x) before pool workers were forked from the grading process instead of
-spawned and the grader's kernel client took a waiting message without jupyter_client's poll;
+of the thirteen reached it). It was 0.069-0.071 (9.3-9.5x) before pool workers were forked
+from the grading process instead of spawned and the grader's kernel client took a waiting
+message without jupyter_client's poll;
 0.098-0.104 (6.5-6.7x) before a forked kernel served the Jupyter protocol from one thread
 (grader/kernels/kernel.py) instead of starting ipykernel's application, 0.135 (5.0x) before
 forked kernels found numpy's random module, ipykernel's application object and the IPython
