@@ -25,7 +25,7 @@ def grader_client_class():
     while a worker serves its other notebook; here a waiting message is taken at once, and
     only when none waits is the socket polled. Either way a message is taken without
     suspending in between, so a reader that is cancelled (nbclient cancels its output reader)
-    never loses one.
+    never loses one. Stopping stops the channels that were started, and no others.
     """
     import queue
 
@@ -55,5 +55,15 @@ def grader_client_class():
     class GraderKernelClient(AsyncKernelClient):
         shell_channel_class = Type(GraderChannel)
         iopub_channel_class = Type(GraderChannel)
+
+        def stop_channels(self) -> None:
+            # jupyter_client's asks each of the five channels whether it runs, and asking
+            # makes one that was never started: three sockets, connected, for nothing.
+            for name in ("_shell_channel", "_iopub_channel", "_stdin_channel", "_hb_channel", "_control_channel"):
+                channel = getattr(self, name)
+                if channel is not None and channel.is_alive():
+                    channel.stop()
+            if self._created_context and not self.context.closed:
+                self.context.destroy(linger=100)
 
     return GraderKernelClient
