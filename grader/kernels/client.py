@@ -5,11 +5,14 @@ forked) connect with ``grader_client_class()``. Its shell and iopub channels dif
 jupyter_client's in two ways: a message that already waits is taken without a poll, and a
 message that cannot be read as a Jupyter message raises ``KernelProtocolError`` (``execute``
 records the notebook as ``kernel-protocol-error``: a patched ``json`` in the kernel, say).
+Their sockets come from ``kernel_context``: one libzmq context per process, seen by each
+kernel through a view of its own.
 """
 
 from __future__ import annotations
 
-from functools import lru_cache
+import os
+from functools import cache, lru_cache
 
 
 class KernelProtocolError(RuntimeError):
@@ -67,3 +70,43 @@ def grader_client_class():
                 self.context.destroy(linger=100)
 
     return GraderKernelClient
+
+
+@cache  # keyed by pid: a forked child never uses its parent's context
+def _process_context(pid: int):
+    import zmq
+
+    return zmq.Context()
+
+
+@lru_cache(maxsize=1)
+def _view_class():
+    import zmq.asyncio
+
+    class KernelContext(zmq.asyncio.Context):
+        """One kernel's view of the process's zmq context: ``destroy`` closes the sockets made
+        through this view and leaves the context (and its I/O thread) to the next kernel."""
+
+        def destroy(self, linger=None) -> None:
+            for sock in list(self._sockets):
+                sock.close(linger=linger)
+
+        def term(self) -> None:
+            return None
+
+    return KernelContext
+
+
+def kernel_context(message_bytes: int):
+    """A zmq context for one kernel's sockets, every frame capped at ``message_bytes``.
+
+    All kernels of a process share one libzmq context: a context of their own started an
+    I/O thread and a reaper thread for each kernel and joined them at its end.
+    """
+    import zmq
+
+    view = _view_class()(shadow=_process_context(os.getpid()))
+    # zmq drops a single frame above this size before the grader allocates it; the relay
+    # caps whole messages (all frames) at the same size.
+    view.setsockopt(zmq.MAXMSGSIZE, message_bytes)
+    return view

@@ -22,7 +22,9 @@ does not do, none of which a graded notebook can rely on:
 - a GUI event loop (``%gui qt``) is refused; ``%matplotlib inline`` works as in Jupyter;
 - widgets' comm messages are published, but nothing answers them;
 - complete, inspect, history and debug requests get no reply; interrupt and shutdown are
-  the grader's (it ends the kernel's namespace).
+  the grader's (it ends the kernel's namespace);
+- only the grader's two channels, shell and iopub, are bound: the connection file's stdin,
+  control and heartbeat ports lead nowhere.
 
 Every stream message carries at most ``FLUSH_CHARS`` characters, and text waits at most
 ``FLUSH_SECONDS`` before it is sent, as ipykernel's streams do.
@@ -214,8 +216,11 @@ class Kernel:
         self.session = Session(key=connection["key"].encode(), signature_scheme=connection["signature_scheme"])
         self.context = zmq.Context()
         self.sockets = {}
-        for name, kind in (("shell", zmq.ROUTER), ("control", zmq.ROUTER), ("stdin", zmq.ROUTER),
-                           ("iopub", zmq.PUB), ("hb", zmq.REP)):  # fmt: skip
+        # The grader's two channels only: it never answers input, it interrupts and shuts down
+        # by ending the namespace, and a kernel's pidfd tells it the kernel lives, so the
+        # connection file's stdin, control and heartbeat ports are left unbound (three sockets
+        # and their listeners fewer in every kernel).
+        for name, kind in (("shell", zmq.ROUTER), ("iopub", zmq.PUB)):
             sock = self.context.socket(kind)
             sock.linger = 1000
             sock.bind(f"{connection['transport']}://{connection['ip']}-{connection[name + '_port']}")
@@ -287,18 +292,10 @@ class Kernel:
         )
 
     def run(self) -> None:
-        """Serve shell, control and heartbeat requests until a shutdown request or ``exit()``."""
-        import zmq
-
-        poller = zmq.Poller()
-        for name in ("shell", "control", "hb"):
-            poller.register(self.sockets[name], zmq.POLLIN)
-        while True:
-            for sock, _ in poller.poll():
-                if sock is self.sockets["hb"]:
-                    sock.send_multipart(sock.recv_multipart())
-                elif not self._handle(sock):
-                    return
+        """Serve shell requests until a shutdown request or ``exit()``."""
+        shell = self.sockets["shell"]
+        while self._handle(shell):
+            pass
 
     def _handle(self, sock) -> bool:
         """Answer one message of a ROUTER socket; False when the kernel is to stop."""

@@ -54,7 +54,7 @@ from typing import TYPE_CHECKING
 
 from robocourse.errors import UserError
 
-from .client import grader_client_class
+from .client import grader_client_class, kernel_context
 
 if TYPE_CHECKING:
     from .monitor import KernelRelay, MonitorLink
@@ -497,13 +497,7 @@ class KernelSandbox:
         return os.path.join(self._base, name)
 
     def _zmq_context(self):
-        import zmq
-        import zmq.asyncio
-
-        # zmq drops a single frame above this size before the grader allocates it; the relay
-        # caps whole messages (all frames) at the same size.
-        self._context = zmq.asyncio.Context()
-        self._context.setsockopt(zmq.MAXMSGSIZE, self.limits.message_bytes)
+        self._context = kernel_context(self.limits.message_bytes)
         return self._context
 
     def _prepare_cgroup(self) -> None:
