@@ -12,12 +12,17 @@ Each run's CPU is the rusage of its whole process tree (``os.wait4``): a sandbox
 reaped by its monitor (pid 1 of its namespace), the monitor by the zygote (or by bwrap), the
 zygote by bwrap when its channel closes, bwrap by its grader worker, the worker by ``grade``,
 so nothing escapes. The kernels' own reports (``kernel_cpu_seconds`` of every job, through
-``ROBOCOURSE_CPU_LOG``) must fit inside that total, and the total is cross-checked against the
-machine's busy CPU from ``/proc/stat`` over the same run: on a quiet machine (idle before the
-run) a disagreement above 20 % fails loudly (exit status 1). On a shared, busy machine the check
-is reported but cannot hold (other processes are busy too); the JSON says which it was.
+``ROBOCOURSE_CPU_LOG``) and their monitors' (``monitor_cpu_seconds``, until each monitor's
+report) must fit inside that total, and the total is cross-checked against the machine's busy
+CPU from ``/proc/stat`` over the same run: on a quiet machine (idle before the run) a
+disagreement above 20 % fails loudly (exit status 1). On a shared, busy machine the check is
+reported but cannot hold (other processes are busy too); the JSON says which it was.
 
-    python benchmarks/grade_cpu.py --n 100 --jobs 2
+``--rounds R`` alternates R baseline runs with R grade runs and gives the ratio of the totals
+(and each round's): on a virtual machine whose speed drifts by 10-20 % from one minute to
+the next, one pair of runs can land on either side of a target that the totals do not.
+
+    python benchmarks/grade_cpu.py --n 100 --jobs 2 --rounds 3
 
 Measured on the 2-core development machine, quiet (/proc/stat's cross-check within 2.6 %),
 --n 100 --jobs 2, thirteen runs: grade 0.056-0.068 CPU-s per notebook, 0.019-0.023 of it the
@@ -36,7 +41,8 @@ reaped at exit so that its CPU and its kernels' reach this count (earlier it was
 ``--jobs 1`` run counted about a third of its CPU).
 
 Prints one JSON line: CPU-s per notebook of each run, the ratio (baseline / grade, the target
-is 10x), wall ratios, the kernels' share, /proc/stat's figures, the load before and after.
+is 10x) over all rounds and in each, wall ratios, the kernels' and the monitors' shares,
+/proc/stat's figures, the load before and after.
 """
 
 from __future__ import annotations
@@ -95,10 +101,82 @@ def baseline_child(folder: str) -> None:
         ).execute()
 
 
+def grade_command(folder: Path, database: Path, jobs: int | None) -> list[str]:
+    command = [sys.executable, "-m", "robocourse.cli.main", "grade", str(folder), "--db", str(database)]
+    return command + (["--jobs", str(jobs)] if jobs else [])
+
+
+def one_round(scratch: Path, folder: Path, jobs: int | None, index: int) -> dict:
+    """One baseline run and one grade run on the same notebooks, each after an idle window."""
+    quiet_cores = idle_load()
+    base = measured([sys.executable, __file__, "--baseline-child", str(folder)])
+    log = scratch / f"cpu-{index}.jsonl"
+    quiet_cores = max(quiet_cores, idle_load())
+    grade = measured(
+        grade_command(folder, scratch / f"gradebook-{index}.sqlite", jobs),
+        env=dict(os.environ, ROBOCOURSE_CPU_LOG=str(log)),
+    )
+    records = [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
+    return {"base": base, "grade": grade, "records": records, "quiet_cores": quiet_cores}
+
+
+def per_notebook(run: dict, n: int) -> dict:
+    return {
+        "cpu_s_per_notebook": round(run["cpu"] / n, 4),
+        "wall_s_per_notebook": round(run["wall"] / n, 4),
+        "machine_busy_s_per_notebook": round(run["machine_busy"] / n, 4),
+    }
+
+
+def summed(runs) -> dict:
+    return {key: sum(run[key] for run in runs) for key in ("cpu", "wall", "machine_busy")}
+
+
+def report(rounds: list, n: int, figures: dict) -> list[str]:
+    """Fill ``figures`` from the rounds (totals over all of them); returns the problems found."""
+    base, grade = summed([r["base"] for r in rounds]), summed([r["grade"] for r in rounds])
+    records = [record for r in rounds for record in r["records"]]
+    kernels = sum(record["kernel_cpu_seconds"] for record in records)
+    monitors = sum(record.get("monitor_cpu_seconds", 0.0) for record in records)
+    quiet = all(r["quiet_cores"] < QUIET_CORES for r in rounds)
+    disagreements = [abs(r["grade"]["machine_busy"] - r["grade"]["cpu"]) / max(r["grade"]["cpu"], 1e-9) for r in rounds]
+    jobs = n * len(rounds)
+    figures.update(
+        {
+            "rounds": len(rounds),
+            "quiet": quiet,
+            "idle_busy_cores": round(max(r["quiet_cores"] for r in rounds), 3),
+            "baseline": per_notebook(base, jobs),
+            "grade": dict(
+                per_notebook(grade, jobs),
+                kernels_reported_s_per_notebook=round(kernels / max(1, jobs), 4),
+                monitors_reported_s_per_notebook=round(monitors / max(1, jobs), 4),
+                jobs_reported=len(records),
+            ),
+            "cpu_ratio": round(base["cpu"] / grade["cpu"], 2),
+            "cpu_ratio_each_round": [round(r["base"]["cpu"] / r["grade"]["cpu"], 2) for r in rounds],
+            "wall_ratio": round(base["wall"] / grade["wall"], 2),
+            "proc_stat_disagreement": round(max(disagreements), 3),
+            "load_after": os.getloadavg()[0],
+        }
+    )
+    problems = []
+    if kernels + monitors > grade["cpu"] * (1 + TOLERANCE):
+        problems.append("the kernels and monitors reported more CPU than the whole grade runs' process trees")
+    if len(records) < jobs:
+        problems.append(f"only {len(records)} of {jobs} jobs reported their kernel's CPU")
+    if quiet and max(disagreements) > TOLERANCE:
+        problems.append(f"the count and /proc/stat disagree by {max(disagreements):.0%} on a quiet machine")
+    return problems
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=100)
     parser.add_argument("--jobs", type=int, default=None, help="grade --jobs (default: cores)")
+    parser.add_argument(
+        "--rounds", type=int, default=1, help="baseline and grade runs, alternated (the ratio is of the totals)"
+    )
     parser.add_argument("--baseline-child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.baseline_child:
@@ -113,56 +191,8 @@ def main(argv=None) -> int:
         folder = scratch / "submissions"
         folder.mkdir()
         write_submissions(folder, args.n)
-        quiet_cores = idle_load()
-        base = measured([sys.executable, __file__, "--baseline-child", str(folder)])
-        log = scratch / "cpu.jsonl"
-        env = dict(os.environ, ROBOCOURSE_CPU_LOG=str(log))
-        command = [
-            sys.executable,
-            "-m",
-            "robocourse.cli.main",
-            "grade",
-            str(folder),
-            "--db",
-            str(scratch / "gradebook.sqlite"),
-        ]
-        if args.jobs:
-            command += ["--jobs", str(args.jobs)]
-        quiet_cores = max(quiet_cores, idle_load())
-        grade = measured(command, env=env)
-        records = [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
-    kernels = sum(record["kernel_cpu_seconds"] for record in records)
-    quiet = quiet_cores < QUIET_CORES
-    disagreement = abs(grade["machine_busy"] - grade["cpu"]) / max(grade["cpu"], 1e-9)
-    figures.update(
-        {
-            "quiet": quiet,
-            "idle_busy_cores": round(quiet_cores, 3),
-            "baseline": {
-                "cpu_s_per_notebook": round(base["cpu"] / args.n, 4),
-                "wall_s_per_notebook": round(base["wall"] / args.n, 4),
-                "machine_busy_s_per_notebook": round(base["machine_busy"] / args.n, 4),
-            },
-            "grade": {
-                "cpu_s_per_notebook": round(grade["cpu"] / args.n, 4),
-                "wall_s_per_notebook": round(grade["wall"] / args.n, 4),
-                "kernels_reported_s_per_notebook": round(kernels / max(1, args.n), 4),
-                "jobs_reported": len(records),
-                "machine_busy_s_per_notebook": round(grade["machine_busy"] / args.n, 4),
-            },
-            "cpu_ratio": round(base["cpu"] / grade["cpu"], 2),
-            "wall_ratio": round(base["wall"] / grade["wall"], 2),
-            "proc_stat_disagreement": round(disagreement, 3),
-            "load_after": os.getloadavg()[0],
-        }
-    )
-    problems = []
-    if kernels > grade["cpu"] * (1 + TOLERANCE):
-        problems.append("the kernels reported more CPU than the whole grade run's process tree")
-    if len(records) < args.n:
-        problems.append(f"only {len(records)} of {args.n} jobs reported their kernel's CPU")
-    if quiet and disagreement > TOLERANCE:
-        problems.append(f"the count and /proc/stat disagree by {disagreement:.0%} on a quiet machine")
+        rounds = [one_round(scratch, folder, args.jobs, index) for index in range(max(1, args.rounds))]
+    problems = report(rounds, args.n, figures)
     figures["ok"] = not problems
     print(json.dumps(figures))
     for problem in problems:

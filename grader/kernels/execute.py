@@ -93,6 +93,7 @@ class ExecutionResult:
     sandboxed: bool = True
     seconds: float = 0.0
     kernel_cpu_seconds: float = 0.0  # CPU of every process of the kernel (its monitor's count)
+    monitor_cpu_seconds: float = 0.0  # the monitor's own CPU until its report (the sandbox's cost)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -379,6 +380,7 @@ async def execute_notebook_async(
     finally:
         await sandbox.close()
         result.kernel_cpu_seconds = round(sandbox.kernel_cpu_seconds or 0.0, 4)
+        result.monitor_cpu_seconds = round(sandbox.monitor_cpu_seconds or 0.0, 4)
         if result.status in ("kernel-died", "sandbox-error"):
             tail = sandbox.log_tail()
             if any(sign in tail for sign in _MEMORY_SIGNS) and result.status == "kernel-died":

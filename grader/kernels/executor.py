@@ -163,14 +163,16 @@ async def _run_one(job: ExecutionJob, kernels: _WarmKernels, upcoming: int = 0) 
 
 
 def _account(job: ExecutionJob, result: ExecutionResult) -> None:
-    """With ROBOCOURSE_CPU_LOG set (benchmarks/grade_cpu.py), append each job's kernel CPU to
-    that file, one JSON line per job, from whichever worker ran it."""
+    """With ROBOCOURSE_CPU_LOG set (benchmarks/grade_cpu.py), append each job's kernel CPU and
+    its monitor's to that file, one JSON line per job, from whichever worker ran it."""
     path = os.environ.get("ROBOCOURSE_CPU_LOG")
     if not path:
         return
     import json
 
-    line = json.dumps({"key": job.key, "status": result.status, "kernel_cpu_seconds": result.kernel_cpu_seconds}) + "\n"
+    record = {"key": job.key, "status": result.status, "kernel_cpu_seconds": result.kernel_cpu_seconds}
+    record["monitor_cpu_seconds"] = result.monitor_cpu_seconds
+    line = json.dumps(record) + "\n"
     try:
         descriptor = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o600)
         try:

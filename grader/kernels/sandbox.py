@@ -652,6 +652,13 @@ class KernelSandbox:
         """CPU seconds of everything the kernel ran (known at exit), None unmonitored."""
         return None if self.monitor is None else self.monitor.cpu_seconds()
 
+    @property
+    def monitor_cpu_seconds(self) -> float | None:
+        """CPU seconds of the monitor itself until its exit report, None before it or unmonitored."""
+        report = self.exit_report()
+        value = None if report is None else report.get("monitor_cpu")
+        return float(value) if isinstance(value, (int, float)) else None
+
     def log_tail(self) -> str:
         """The last log_bytes of the kernel process's own stdout/stderr."""
         if self._base is None:
