@@ -603,28 +603,38 @@ async def _watch_oversized_output(client, sandbox, connection) -> None:
     print loop makes messages of tens of MB). A disconnect while the kernel still lives
     means exactly that: an output limit.
     """
+    channel = connection.iopub_channel
+    if hasattr(channel, "disconnected"):  # a forked kernel's channel (zmtp.py): it caps messages itself
+        await channel.disconnected()
+        await _output_limit_if_alive(client, sandbox)
+        return
     import zmq
     from zmq.utils.monitor import parse_monitor_message
 
-    socket = connection.iopub_channel.socket
+    socket = channel.socket
     monitor = socket.get_monitor_socket(zmq.EVENT_DISCONNECTED)
     try:
         while True:
             event = parse_monitor_message(await monitor.recv_multipart())
-            if event["event"] != zmq.EVENT_DISCONNECTED:
-                continue
-            for _ in range(10):  # a dying kernel closes its sockets before it is reaped
-                await asyncio.sleep(0.1)
-                if not sandbox.is_alive():
-                    return
-            if not client.limit_hit:
-                client.limit_hit = "output"
-                sandbox.kill_now()
+            if event["event"] == zmq.EVENT_DISCONNECTED:
+                await _output_limit_if_alive(client, sandbox)
                 return
     finally:
         with contextlib.suppress(zmq.ZMQError):
             socket.disable_monitor()
         monitor.close(linger=0)
+
+
+async def _output_limit_if_alive(client, sandbox) -> None:
+    """iopub was cut while the kernel lives: an output limit (a dying kernel closes its
+    sockets before it is reaped, so it gets a second to be gone first)."""
+    for _ in range(10):
+        await asyncio.sleep(0.1)
+        if not sandbox.is_alive():
+            return
+    if not client.limit_hit:
+        client.limit_hit = "output"
+        sandbox.kill_now()
 
 
 async def _run_watched(node, requests, limits, client, sandbox, result, log, run_cells, current, meter):

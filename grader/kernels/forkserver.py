@@ -15,7 +15,8 @@ same interface (``ready``, ``kill_now``, ``close``, ``log_tail``, ``charge``, ``
 ``execute.py`` and the executors use either. The grader holds a pidfd of each kernel's
 monitor (passed by the zygote over SCM_RIGHTS), so it signals and watches exactly that
 process, never a reused pid; the monitor is pid 1 of the kernel's namespace, so ending it
-takes everything the kernel started along, and it reports the kernel's CPU at exit.
+takes everything the kernel started along, and it reports the kernel's CPU at exit. Its
+client's two channels (shell, iopub) speak ZMTP on the relay's connections (``zmtp.py``).
 The zygote is the init of its own pid namespace: when it dies, however it dies, every
 kernel dies with it. It exits when its channel closes, that is when the grader process
 ends, even by SIGKILL (and bwrap --die-with-parent watches too, for a zygote started on
@@ -43,6 +44,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 from robocourse.wire import encoder_source, wire_module_name
@@ -534,15 +536,55 @@ def _make_client_class():
         _async_is_alive = is_alive
 
         def start_channels(self, shell=True, iopub=True, stdin=False, hb=False, control=False):
-            # The grader's channels (GRADER_CHANNELS): replies and outputs. No input is ever
-            # answered; interrupt and shutdown end the namespace (_Manager). No heartbeat
-            # thread: liveness comes from the pidfd (a kernel found dead at once would also
-            # stop that thread before it ran, and jupyter_client's thread then spins
-            # re-creating its socket until the process runs out of descriptors).
-            super().start_channels(shell, iopub, stdin, hb, control)
+            # The grader's channels (GRADER_CHANNELS), the only two a forked kernel binds:
+            # replies and outputs. No input is ever answered; interrupt and shutdown end the
+            # namespace (_Manager); liveness comes from the pidfd, not a heartbeat.
+            self.allow_stdin = False
+            if iopub:
+                self.iopub_channel.start()
+            if shell:
+                self.shell_channel.start()
+
+        # Both channels speak ZMTP themselves on the relay's connection (zmtp.py): no zmq
+        # socket of the grader's, no I/O thread, one hop.
+        @property
+        def shell_channel(self):
+            if self._shell_channel is None:
+                self._shell_channel = self._sandbox.kernel_channel("shell", self.session)
+            return self._shell_channel
+
+        @property
+        def iopub_channel(self):
+            if self._iopub_channel is None:
+                self._iopub_channel = self._sandbox.kernel_channel("iopub", self.session)
+            return self._iopub_channel
 
         async def wait_for_ready(self, timeout=None):
             return await _handshake(self, timeout)
+
+        async def execute_interactive(self, code, silent=False, store_history=True, user_expressions=None,
+                                      allow_stdin=None, stop_on_error=True, timeout=None, output_hook=None,
+                                      stdin_hook=None):  # fmt: skip
+            """jupyter_client's, on these channels (its own polls zmq sockets); no input."""
+            msg_id = self.execute(code, silent, store_history, user_expressions, False, stop_on_error)
+            output_hook = output_hook or self._output_hook_default
+            deadline = None if timeout is None else time.monotonic() + timeout
+
+            async def next_of(channel, what):
+                while True:
+                    left = None if deadline is None else max(0.0, deadline - time.monotonic())
+                    try:
+                        msg = await channel.get_msg(timeout=left)
+                    except queue.Empty:
+                        raise TimeoutError(f"Timeout waiting for {what}") from None
+                    if msg["parent_header"].get("msg_id") == msg_id:
+                        return msg
+
+            while True:
+                msg = await next_of(self.iopub_channel, "output")
+                output_hook(msg)
+                if msg["header"]["msg_type"] == "status" and msg["content"]["execution_state"] == "idle":
+                    return await next_of(self.shell_channel, "reply")
 
     return PidfdKernelClient
 
@@ -620,11 +662,21 @@ class ForkedKernelSandbox(KernelSandbox):
         finally:
             theirs.close()
         self.pid = _pid_of(self._pidfd)
-        await self._attach_monitor(ours, self.pid, ports=[_PORTS[f"{name}_port"] for name in GRADER_CHANNELS])
-        client = _make_client_class()(self, context=self._zmq_context())
+        await self._attach_monitor(
+            ours, self.pid, ports=[_PORTS[f"{name}_port"] for name in GRADER_CHANNELS], listen=False
+        )
+        client = _make_client_class()(self)
         client.load_connection_info(dict(connection, transport="ipc", ip=self.relay.ip))
         self.kernel_manager = _Manager(self, client)
         return self.kernel_manager
+
+    def kernel_channel(self, name: str, session):
+        """The grader's ``name`` channel ("shell" or "iopub") to this kernel (``zmtp.py``)."""
+        from .zmtp import ZmtpChannel
+
+        kind = {"shell": b"DEALER", "iopub": b"SUB"}[name]
+        port = _PORTS[f"{name}_port"]
+        return ZmtpChannel(session, self.relay, port, kind, self.limits.message_bytes, self._message_cut)
 
     def is_alive(self) -> bool:
         if self._pidfd is None:

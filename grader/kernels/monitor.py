@@ -11,10 +11,13 @@ kernel's socket directory (a tmpfs only the kernel and the monitor see) before t
 starts and passes that descriptor over its channel; the relay opens each socket below it
 without following links (``O_PATH | O_NOFOLLOW``, checked to be a socket), once, before any
 student code runs, and connects through ``/proc/self/fd``: no path the kernel can write is
-ever resolved by the grader. The grader's zmq sockets connect to the relay's own sockets in
-a private directory. On the way from the kernel, the relay reads the ZMTP frame headers and
-stops the kernel the moment one message, all its frames summed, passes the cap, before zmq
-has buffered it (zmq's own ``MAXMSGSIZE`` caps single frames only).
+ever resolved by the grader. For a forked kernel the grader's two channels speak ZMTP on
+those connections themselves (``KernelRelay.connect``, ``zmtp.py``, which checks the same cap
+on each frame's header). For a kernel bwrap started, the grader's zmq sockets connect to the
+relay's own sockets in a private directory (``start``); on the way from the kernel, the relay
+reads the ZMTP frame headers and stops the kernel the moment one message, all its frames
+summed, passes the cap, before zmq has buffered it (zmq's own ``MAXMSGSIZE`` caps single
+frames only).
 
 ``delegated_cgroup()`` finds a cgroup v2 subtree delegated to the grader (never on a machine
 whose cgroups belong to the host); ``KernelCgroup`` gives one kernel its own cgroup in it.
@@ -346,6 +349,12 @@ class KernelRelay:
                     side.transport.abort()
                 else:
                     sock.close()
+
+    async def connect(self, port: int) -> socket.socket | None:
+        """A connection of the grader's own to the kernel's socket of ``port`` (``zmtp.py``),
+        or None while the kernel has not bound it; after ``freeze()`` only a socket found
+        before is connected to."""
+        return await self._connect(asyncio.get_running_loop(), port)
 
     async def _connect(self, loop, port: int) -> socket.socket | None:
         """A socket connected to the kernel's socket of `port`, or None (not there yet, or refused)."""

@@ -512,10 +512,11 @@ class KernelSandbox:
                 processes=self.limits.processes + 8,
             )
 
-    async def _attach_monitor(self, ours, host_pid: int, ports=(1, 2, 3, 4, 5)) -> None:
+    async def _attach_monitor(self, ours, host_pid: int, ports=(1, 2, 3, 4, 5), listen: bool = True) -> None:
         """Wait for the monitor's start (moving it into the kernel's cgroup first), then open
         the relay to the kernel's sockets of ``ports`` (a started kernel's manager uses all
-        five; a forked kernel's client only its shell and iopub)."""
+        five, through the relay's sockets for zmq; a forked kernel's client only its shell
+        and iopub, on connections the relay opens for it, ``listen=False``)."""
         from .monitor import KernelRelay, MonitorLink
 
         monitor = self.monitor = MonitorLink(ours)
@@ -535,7 +536,8 @@ class KernelSandbox:
             self._path("relay"),
             self._message_cut,
         )
-        await relay.start()
+        if listen:
+            await relay.start()
 
     def _message_cut(self, problem: str) -> None:
         if self.limit_hit is None:
