@@ -84,27 +84,32 @@ def test_a_sub_stream_subscribes_and_receives_what_the_pub_publishes(tmp_path):
     assert message == [b"kernel.x.status", b"<IDS|MSG>", b"idle"]
 
 
-def test_a_message_over_the_cap_is_cut_on_its_header_before_its_body_arrives(tmp_path):
+def _cuts_from_a_fake_kernel(tmp_path, data: bytes, cap: int = 1 << 20) -> list:
+    """What the stream cut for, after a fake kernel on a plain Unix socket sent ``data``."""
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     path = str(tmp_path / "fake-kernel")
     server.bind(path)
     server.listen(1)
 
     async def main():
-        stream, cuts = await _stream(path, b"DEALER", cap=1000)
+        stream, cuts = await _stream(path, b"DEALER", cap=cap)
         peer, _ = await _in_thread(server.accept)
-        peer.sendall(GREETING + frame(b"\x05READY", command=True))
-        # Two frames of one message: 600 bytes, then the header of 600 more; no body follows.
-        peer.sendall(frame(b"a" * 600, more=True) + bytes([0x02]) + (600).to_bytes(8, "big"))
+        peer.sendall(data)
         await asyncio.wait_for(stream.closed, 5)
         peer.close()
         return cuts
 
     try:
-        cuts = asyncio.run(main())
+        return asyncio.run(main())
     finally:
         server.close()
-    assert cuts == ["one message of the kernel passed 1000 bytes"]
+
+
+def test_a_message_over_the_cap_is_cut_on_its_header_before_its_body_arrives(tmp_path):
+    # Two frames of one message: 600 bytes, then the header of 600 more; no body follows.
+    data = GREETING + frame(b"\x05READY", command=True) + frame(b"a" * 600, more=True)
+    data += bytes([0x02]) + (600).to_bytes(8, "big")
+    assert _cuts_from_a_fake_kernel(tmp_path, data, cap=1000) == ["one message of the kernel passed 1000 bytes"]
 
 
 @pytest.mark.parametrize(
@@ -121,24 +126,7 @@ def test_a_message_over_the_cap_is_cut_on_its_header_before_its_body_arrives(tmp
     ids=["not-zmtp", "bad-flags", "before-handshake", "too-many-frames"],
 )
 def test_bytes_the_relay_would_cut_cut_the_stream(tmp_path, data, reason):
-    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    path = str(tmp_path / "fake-kernel")
-    server.bind(path)
-    server.listen(1)
-
-    async def main():
-        stream, cuts = await _stream(path, b"DEALER")
-        peer, _ = await _in_thread(server.accept)
-        peer.sendall(data)
-        await asyncio.wait_for(stream.closed, 5)
-        peer.close()
-        return cuts
-
-    try:
-        cuts = asyncio.run(main())
-    finally:
-        server.close()
-    assert cuts == [reason]
+    assert _cuts_from_a_fake_kernel(tmp_path, data) == [reason]
 
 
 def test_a_closed_stream_waits_out_a_timeout_as_a_zmq_socket_does(tmp_path):
