@@ -24,10 +24,14 @@ the next, one pair of runs can land on either side of a target that the totals d
 
     python benchmarks/grade_cpu.py --n 100 --jobs 2 --rounds 3
 
-Measured on the 2-core development machine, quiet (/proc/stat's cross-check within 2.6 %),
---n 100 --jobs 2, thirteen runs: grade 0.056-0.068 CPU-s per notebook, 0.019-0.023 of it the
-kernels' own, against 0.624-0.744 for plain nbclient: 9.9-11.6x less CPU (target 10x; eleven
-of the thirteen reached it). It was 0.069-0.071 (9.3-9.5x) before pool workers were forked
+Measured on 2026-12-25 on the 2-core development machine (a KVM guest whose speed drifts),
+--n 100 --jobs 2 --rounds 3, two series: 10.9x and 10.8x less CPU (rounds 11.1, 11.7, 10.1 and
+10.8, 10.6, 10.8): grade 0.073-0.080 CPU-s per notebook, 0.028-0.030 of it the kernels' own and
+0.009-0.010 the monitors', against 0.80-0.86 for plain nbclient; /proc/stat within 6 %. The
+same machine gave 9.4x (9.1, 10.0, 9.1) before a forked kernel's channels spoke ZMTP on the
+relay's connections (``zmtp.py``) instead of through zmq sockets of the grader's behind the
+relay. On the earlier development machine, thirteen single runs before that gave grade
+0.056-0.068 against 0.624-0.744: 9.9-11.6x. It was 0.069-0.071 (9.3-9.5x) before pool workers were forked
 from the grading process instead of spawned and the grader's kernel client took a waiting
 message without jupyter_client's poll;
 0.098-0.104 (6.5-6.7x) before a forked kernel served the Jupyter protocol from one thread

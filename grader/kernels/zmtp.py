@@ -28,7 +28,10 @@ from .monitor import MAX_COMMAND, MAX_FRAMES
 # Signature, version 3.0, the NULL mechanism, as-server 0, filler (ZMTP 3.0, RFC 23).
 GREETING = b"\xff" + bytes(8) + b"\x7f" + bytes([3, 0]) + b"NULL".ljust(20, b"\0") + b"\0" + bytes(31)
 MORE, LONG, COMMAND = 0x01, 0x02, 0x04
-QUEUED_MESSAGES = 1000  # as zmq's receive high-water mark: past it, reading pauses
+# Past either, reading pauses until the grader has taken half (the kernel's sends then wait,
+# or its PUB socket drops, as with zmq's receive high-water mark): what a kernel makes the grader
+# hold is this plus the one message being read (at most the cap).
+QUEUED_MESSAGES, QUEUED_BYTES = 1000, 1 << 20
 
 
 def frame(body: bytes, *, more: bool = False, command: bool = False) -> bytes:
@@ -162,7 +165,7 @@ class ZmtpStream(asyncio.Protocol):
         self.messages.append(self._frames)
         self.queued_bytes += self._size
         self._frames, self._size = [], 0
-        if not self._paused and (len(self.messages) >= QUEUED_MESSAGES or self.queued_bytes > 2 * self.cap):
+        if not self._paused and (len(self.messages) >= QUEUED_MESSAGES or self.queued_bytes > QUEUED_BYTES):
             self._paused = True
             self.transport.pause_reading()
 
@@ -198,7 +201,7 @@ class ZmtpStream(asyncio.Protocol):
                 self._waiter = None
         frames = self.messages.popleft()
         self.queued_bytes -= sum(len(part) for part in frames)
-        if self._paused and len(self.messages) < QUEUED_MESSAGES // 2 and self.queued_bytes <= self.cap:
+        if self._paused and len(self.messages) < QUEUED_MESSAGES // 2 and self.queued_bytes <= QUEUED_BYTES // 2:
             self._paused = False
             self.transport.resume_reading()
         return frames
