@@ -26,8 +26,9 @@ the next, one pair of runs can land on either side of a target that the totals d
 
 Measured on 2026-12-25 on the 2-core development machine (a KVM guest whose speed drifts),
 --n 100 --jobs 2 --rounds 3, three series: 10.9x, 10.8x and 10.9x less CPU (rounds 11.1, 11.7,
-10.1; 10.8, 10.6, 10.8; 12.2, 10.05, 10.7): grade 0.073-0.080 CPU-s per notebook, 0.028-0.030 of it the kernels' own and
-0.009-0.010 the monitors', against 0.80-0.86 for plain nbclient; /proc/stat within 6 %. The
+10.1; 10.8, 10.6, 10.8; 12.2, 10.05, 10.7): grade 0.073-0.080 CPU-s per notebook,
+0.028-0.030 of it the kernels' own and 0.009-0.010 the monitors', against 0.80-0.86 for plain
+nbclient; /proc/stat within 6 %. The
 same machine gave 9.4x (9.1, 10.0, 9.1) before a forked kernel's channels spoke ZMTP on the
 relay's connections (``zmtp.py``) instead of through zmq sockets of the grader's behind the
 relay. On the earlier development machine, thirteen single runs before that gave grade
