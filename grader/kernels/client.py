@@ -1,12 +1,14 @@
 """The grader's end of a kernel's channels: jupyter_client's asyncio client, narrowed.
 
 Both kernel starts (``sandbox.KernelSandbox``, bwrap; ``forkserver.ForkedKernelSandbox``,
-forked) connect with ``grader_client_class()``. Its shell and iopub channels differ from
-jupyter_client's in two ways: a message that already waits is taken without a poll, and a
-message that cannot be read as a Jupyter message raises ``KernelProtocolError`` (``execute``
-records the notebook as ``kernel-protocol-error``: a patched ``json`` in the kernel, say).
-Their sockets come from ``kernel_context``: one libzmq context per process, seen by each
-kernel through a view of its own.
+forked) connect with ``grader_client_class()``; a forked kernel's client replaces the two
+channels with ZMTP ones of its own (``zmtp.py``). The zmq channels here, the bwrap path's,
+differ from jupyter_client's in three ways: a message that already waits is taken without a
+poll, a message that cannot be read as a Jupyter message raises ``KernelProtocolError``
+(``execute`` records the notebook as ``kernel-protocol-error``: a patched ``json`` in the
+kernel, say), and ``disconnected()`` returns when the kernel's end goes (as ``zmtp.py``'s
+does). Their sockets come from ``kernel_context``: one libzmq context per process, seen by
+each kernel through a view of its own.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ def grader_client_class():
     suspending in between, so a reader that is cancelled (nbclient cancels its output reader)
     never loses one. Stopping stops the channels that were started, and no others.
     """
+    import contextlib
     import queue
 
     import zmq
@@ -54,6 +57,20 @@ def grader_client_class():
                 return self.session.deserialize(message)
             except Exception as error:  # noqa: BLE001 - whatever the kernel's bytes broke
                 raise KernelProtocolError(f"{type(error).__name__}: {error}") from None
+
+        async def disconnected(self) -> None:
+            """Return when the kernel's end of this socket disconnects (zmq drops a frame above
+            MAXMSGSIZE by disconnecting, so the grader never receives it)."""
+            from zmq.utils.monitor import parse_monitor_message
+
+            monitor = self.socket.get_monitor_socket(zmq.EVENT_DISCONNECTED)
+            try:
+                while parse_monitor_message(await monitor.recv_multipart())["event"] != zmq.EVENT_DISCONNECTED:
+                    pass
+            finally:
+                with contextlib.suppress(zmq.ZMQError):
+                    self.socket.disable_monitor()
+                monitor.close(linger=0)
 
     class GraderKernelClient(AsyncKernelClient):
         shell_channel_class = Type(GraderChannel)

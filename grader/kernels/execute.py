@@ -603,26 +603,8 @@ async def _watch_oversized_output(client, sandbox, connection) -> None:
     print loop makes messages of tens of MB). A disconnect while the kernel still lives
     means exactly that: an output limit.
     """
-    channel = connection.iopub_channel
-    if hasattr(channel, "disconnected"):  # a forked kernel's channel (zmtp.py): it caps messages itself
-        await channel.disconnected()
-        await _output_limit_if_alive(client, sandbox)
-        return
-    import zmq
-    from zmq.utils.monitor import parse_monitor_message
-
-    socket = channel.socket
-    monitor = socket.get_monitor_socket(zmq.EVENT_DISCONNECTED)
-    try:
-        while True:
-            event = parse_monitor_message(await monitor.recv_multipart())
-            if event["event"] == zmq.EVENT_DISCONNECTED:
-                await _output_limit_if_alive(client, sandbox)
-                return
-    finally:
-        with contextlib.suppress(zmq.ZMQError):
-            socket.disable_monitor()
-        monitor.close(linger=0)
+    await connection.iopub_channel.disconnected()  # client.py (zmq) or zmtp.py (a forked kernel's)
+    await _output_limit_if_alive(client, sandbox)
 
 
 async def _output_limit_if_alive(client, sandbox) -> None:

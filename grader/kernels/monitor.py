@@ -149,6 +149,30 @@ class MonitorLink:
             self.sockets_fd = None
 
 
+def greeting_problem(greeting: bytes) -> str | None:
+    """Why a peer's 64-byte greeting is not ZMTP 3, or None."""
+    if greeting[0] != 0xFF or greeting[9] != 0x7F or greeting[10] < 3:
+        return "the kernel did not speak ZMTP 3"
+    return None
+
+
+def frame_problem(flags: int, size: int | None, message: int, frames: int, cap: int, max_frames: int = MAX_FRAMES):
+    """Why a frame from the kernel must cut the stream, or None, known from its header alone:
+    ``flags`` (``size`` None while its size is unread), ``message`` and ``frames`` the bytes and
+    frames of its message before it. The one rule of the relay and of ``zmtp.py``."""
+    if flags & ~0x07:
+        return "the kernel sent a malformed frame"
+    if size is None:
+        return None
+    if flags & 0x04:
+        return f"the kernel sent a protocol command of {size} bytes" if size > MAX_COMMAND else None
+    if message + size > cap:
+        return f"one message of the kernel passed {cap} bytes"
+    if frames + 1 > max_frames:
+        return f"one message of the kernel passed {max_frames} frames"
+    return None
+
+
 class FrameCounter:
     """Reads the ZMTP 3 frame headers of one direction of a stream and sums each message.
 
@@ -172,8 +196,9 @@ class FrameCounter:
             elif self.state == "flags":
                 self.flags = view[index]
                 index += 1
-                if self.flags & ~0x07:
-                    return "the kernel sent a malformed frame"
+                problem = frame_problem(self.flags, None, self.message, self.frames, self.cap, self.max_frames)
+                if problem is not None:
+                    return problem
                 self.state, self.need = "size", 8 if self.flags & 0x02 else 1
             else:  # greeting or size: gather self.need bytes
                 take = min(self.need, end - index)
@@ -184,21 +209,18 @@ class FrameCounter:
                     continue
                 header, self.header = bytes(self.header), bytearray()
                 if self.state == "greeting":
-                    if header[0] != 0xFF or header[9] != 0x7F or header[10] < 3:
-                        return "the kernel did not speak ZMTP 3"
+                    problem = greeting_problem(header)
+                    if problem is not None:
+                        return problem
                     self.state = "flags"
                     continue
                 size = int.from_bytes(header, "big")
-                if self.flags & 0x04:
-                    if size > MAX_COMMAND:
-                        return f"the kernel sent a protocol command of {size} bytes"
-                else:
+                problem = frame_problem(self.flags, size, self.message, self.frames, self.cap, self.max_frames)
+                if problem is not None:
+                    return problem
+                if not self.flags & 0x04:
                     self.message += size
                     self.frames += 1
-                    if self.message > self.cap:
-                        return f"one message of the kernel passed {self.cap} bytes"
-                    if self.frames > self.max_frames:
-                        return f"one message of the kernel passed {self.max_frames} frames"
                     if not self.flags & 0x01:  # the last frame of this message
                         self.message = self.frames = 0
                 self.state, self.skip = "flags", size

@@ -23,7 +23,7 @@ import queue
 from typing import Any
 
 from .client import KernelProtocolError
-from .monitor import MAX_COMMAND, MAX_FRAMES
+from .monitor import frame_problem, greeting_problem
 
 # Signature, version 3.0, the NULL mechanism, as-server 0, filler (ZMTP 3.0, RFC 23).
 GREETING = b"\xff" + bytes(8) + b"\x7f" + bytes([3, 0]) + b"NULL".ljust(20, b"\0") + b"\0" + bytes(31)
@@ -106,23 +106,26 @@ class ZmtpStream(asyncio.Protocol):
                         return None
                     greeting = bytes(buffer[position : position + len(GREETING)])
                     position += len(GREETING)
-                    if greeting[0] != 0xFF or greeting[9] != 0x7F or greeting[10] < 3:
-                        return "the kernel did not speak ZMTP 3"
+                    problem = greeting_problem(greeting)
+                    if problem is not None:
+                        return problem
                     self._greeted = True
                     self.transport.write(ready_command(self.socket_type))
                     continue
                 if available < 2:
                     return None
                 flags = buffer[position]
-                if flags & ~(MORE | LONG | COMMAND):
-                    return "the kernel sent a malformed frame"
+                problem = frame_problem(flags, None, self._size, len(self._frames), self.cap)
+                if problem is not None:
+                    return problem
                 if flags & LONG:
                     if available < 9:
                         return None
                     size, head = int.from_bytes(buffer[position + 1 : position + 9], "big"), 9
                 else:
                     size, head = buffer[position + 1], 2
-                problem = self._check(flags, size)  # on the header, before the body is buffered
+                # On the header, before the body is buffered.
+                problem = frame_problem(flags, size, self._size, len(self._frames), self.cap)
                 if problem is not None:
                     return problem
                 if available < head + size:
@@ -140,15 +143,6 @@ class ZmtpStream(asyncio.Protocol):
                         self._deliver()
         finally:
             del buffer[:position]
-
-    def _check(self, flags: int, size: int) -> str | None:
-        if flags & COMMAND:
-            return f"the kernel sent a protocol command of {size} bytes" if size > MAX_COMMAND else None
-        if self._size + size > self.cap:
-            return f"one message of the kernel passed {self.cap} bytes"
-        if len(self._frames) + 1 > MAX_FRAMES:
-            return f"one message of the kernel passed {MAX_FRAMES} frames"
-        return None
 
     def _command(self, body: bytes) -> None:
         name = body[1 : 1 + body[0]] if body else b""
