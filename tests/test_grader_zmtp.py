@@ -148,3 +148,92 @@ def test_a_closed_stream_waits_out_a_timeout_as_a_zmq_socket_does(tmp_path):
         context.term()
     # Not at once: callers that poll in a loop (nbclient's reply wait) would spin.
     assert waited >= 0.15
+
+
+class _Transport:
+    """What a stream writes to, with nothing behind it (the tests feed it bytes themselves)."""
+
+    def __init__(self):
+        self.written = bytearray()
+
+    def write(self, data):
+        self.written += data
+
+    def pause_reading(self):
+        pass
+
+    def resume_reading(self):
+        pass
+
+    def abort(self):
+        pass
+
+
+def test_a_receive_cancelled_as_its_message_arrives_stays_cancelled():
+    # Python 3.11's asyncio.wait_for returns the result of a wait that ended in the same turn of
+    # the loop as the caller's cancellation, and the cancellation is lost: a grader's reader task,
+    # cancelled at the end of the kernel's handshake, then read on for ever and the handshake
+    # waited for it for ever (seen in a grading run of 100 notebooks). Whichever turn the
+    # cancellation lands in, an accepted one must end the receive.
+    async def main():
+        outcomes = []
+        for turns in range(6):
+            stream = ZmtpStream(b"DEALER", 1 << 20, lambda problem: None)
+            stream.connection_made(_Transport())
+            stream.data_received(GREETING + frame(b"\x05READY", command=True))
+            task = asyncio.ensure_future(stream.receive(5))
+            await asyncio.sleep(0)  # the receive waits
+            stream.data_received(frame(b"message"))
+            for _ in range(turns):
+                await asyncio.sleep(0)
+            accepted = task.cancel()
+            done, _ = await asyncio.wait({task}, timeout=2)
+            assert task in done, f"the receive outlived its cancellation ({turns} turns)"
+            outcomes.append((turns, accepted, task.cancelled()))
+        return outcomes
+
+    for turns, accepted, cancelled in asyncio.run(main()):
+        assert cancelled == accepted, f"a cancellation {turns} turns after the message was lost"
+
+
+class _Relay:
+    """A relay whose kernel has not bound its socket for the first ``misses`` asks."""
+
+    def __init__(self, upstream, misses: int):
+        self.upstream, self.misses, self.asked = upstream, misses, 0
+
+    async def connect(self, port):
+        self.asked += 1
+        return None if self.asked <= self.misses else self.upstream
+
+
+def test_a_channel_keeps_what_is_sent_before_the_kernel_binds_and_sends_it_after_the_handshake():
+    from robocourse.grader.kernels.zmtp import ZmtpChannel, ready_command
+
+    ours, kernel = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+    ours.setblocking(False)
+    message = [b"<IDS|MSG>", b"sig", b"h" * 300, b"{}"]
+
+    async def main():
+        relay = _Relay(ours, misses=3)
+        channel = ZmtpChannel(None, relay, 1, b"DEALER", 1 << 20, lambda problem: None)
+        channel.send_multipart(message)  # before start(): the channel starts, the stream keeps it
+        assert channel.is_alive()
+        greeting = await _in_thread(kernel.recv, len(GREETING))
+        kernel.sendall(GREETING + frame(b"\x05READY", command=True))
+        expected = ready_command(b"DEALER") + b"".join(
+            frame(part, more=index < len(message) - 1) for index, part in enumerate(message)
+        )
+        received = b""
+        while len(received) < len(expected):
+            received += await _in_thread(kernel.recv, 1 << 16)
+        channel.close()
+        return greeting, received, expected, relay.asked
+
+    try:
+        greeting, received, expected, asked = asyncio.run(main())
+    finally:
+        kernel.close()
+    assert greeting == GREETING
+    assert received == expected  # its READY, then the message, once
+    assert asked == 4  # asked again until the socket was there

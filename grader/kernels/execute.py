@@ -626,7 +626,8 @@ async def _run_watched(node, requests, limits, client, sandbox, result, log, run
         limits.hard_backstop_s(limits.notebook_timeout_s) + 30 if meter.monitored else limits.notebook_timeout_s
     )
     try:
-        await asyncio.wait_for(run_cells(), notebook_wall)
+        async with asyncio.timeout(notebook_wall):
+            await run_cells()
     except CellTimeoutError:
         if meter.monitored:
             await _backstop(result, meter, f"cell {current[0]}")
@@ -771,7 +772,8 @@ async def _run_extraction(node, requests, limits, client, budget, preloaded):
     client.timeout = int(budget) + 1
     client.budget = max_result_chars(requests, limits)
     client.limit_hit = None
-    await asyncio.wait_for(client.async_execute_cell(cell, len(node.cells) - 1, store_history=False), budget + 5)
+    async with asyncio.timeout(budget + 5):
+        await client.async_execute_cell(cell, len(node.cells) - 1, store_history=False)
     return cell, nonce
 
 

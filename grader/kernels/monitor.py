@@ -97,7 +97,8 @@ class MonitorLink:
         fd = self.sock.fileno()
         loop.add_reader(fd, lambda: None if future.done() else future.set_result(None))
         try:
-            await asyncio.wait_for(future, timeout)
+            async with asyncio.timeout(timeout):
+                await future
         except TimeoutError:
             pass
         finally:

@@ -736,7 +736,8 @@ class KernelSandbox:
         manager, self.kernel_manager = self.kernel_manager, None
         if manager is not None:
             with contextlib.suppress(Exception):  # the kernel is already dead; only cleanup failed
-                await asyncio.wait_for(manager.shutdown_kernel(now=True), 10)
+                async with asyncio.timeout(10):
+                    await manager.shutdown_kernel(now=True)
             process = getattr(getattr(manager, "provisioner", None), "process", None)
             if process is not None:
                 with contextlib.suppress(Exception):  # a process already reaped or refusing to die: closing goes on

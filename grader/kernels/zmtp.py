@@ -67,7 +67,7 @@ class ZmtpStream(asyncio.Protocol):
         self._greeted = self._ready = self._paused = False
         self._frames: list[bytes] = []
         self._size = 0
-        self._unsent: list[bytes] = []  # written once the handshake is done
+        self._unsent: list[bytes] = []  # sent before the handshake is done: written then
         self._waiter: asyncio.Future | None = None
         self.closed = asyncio.get_running_loop().create_future()
 
@@ -171,13 +171,20 @@ class ZmtpStream(asyncio.Protocol):
             self.on_cut(problem)
 
     def _wake(self) -> None:
-        if self._waiter is not None and not self._waiter.done():
-            self._waiter.set_result(None)
+        if self._waiter is not None:
+            _settle(self._waiter)
 
     async def receive(self, timeout: float | None) -> list[bytes]:
         """The next whole message (its frames); ``queue.Empty`` when none comes in ``timeout``
         seconds (``None``: wait for ever). A closed connection with nothing left waits out the
-        timeout, as a zmq socket whose peer is gone does."""
+        timeout, as a zmq socket whose peer is gone does. Before the connection is made it
+        waits as well (messages come only after it).
+
+        The wait is one future, woken by a message, the connection's end or the timer, and
+        awaited directly: a cancellation always ends it. (Python 3.11's ``asyncio.wait_for``
+        returns the result of a wait that ended in the same turn of the loop as the caller's
+        cancellation and loses the cancellation; a reader cancelled so read on for ever.)
+        """
         loop = asyncio.get_running_loop()
         deadline = None if timeout is None else loop.time() + timeout
         while not self.messages:
@@ -187,12 +194,13 @@ class ZmtpStream(asyncio.Protocol):
             waiter = loop.create_future()
             if not self.closed.done():
                 self._waiter = waiter  # woken by a message or by the connection's end
+            timer = None if left is None else loop.call_later(left, _settle, waiter)
             try:
-                await asyncio.wait_for(asyncio.shield(waiter), left)
-            except TimeoutError:
-                raise queue.Empty from None
+                await waiter
             finally:
                 self._waiter = None
+                if timer is not None:
+                    timer.cancel()
         frames = self.messages.popleft()
         self.queued_bytes -= sum(len(part) for part in frames)
         if self._paused and len(self.messages) < QUEUED_MESSAGES // 2 and self.queued_bytes <= QUEUED_BYTES // 2:
@@ -206,7 +214,7 @@ class ZmtpStream(asyncio.Protocol):
         """Queue one message (zmq's signature, as jupyter_client's Session calls it)."""
         last = len(parts) - 1
         data = b"".join(frame(bytes(part), more=index < last) for index, part in enumerate(parts))
-        if self.transport is None or self.closed.done():
+        if self.closed.done():
             return  # a closed connection drops what is sent, as a disconnected zmq socket would
         if self._ready:
             self.transport.write(data)
@@ -216,14 +224,21 @@ class ZmtpStream(asyncio.Protocol):
     def close(self) -> None:
         if self.transport is not None:
             self.transport.abort()
+        elif not self.closed.done():
+            self.closed.set_result(None)  # closed before it was connected: nothing more comes
+
+
+def _settle(future: asyncio.Future) -> None:
+    if not future.done():
+        future.set_result(None)
 
 
 class ZmtpChannel:
     """A jupyter_client channel on a ``ZmtpStream`` to one of the kernel's sockets.
 
-    ``connect()`` (a coroutine) is awaited by ``start()``'s task: it asks the relay for a
-    connection to the kernel's socket until the kernel has bound it. Messages sent before
-    then wait for the handshake; ``get_msg`` waits for the connection first.
+    ``start()`` makes the stream and a task that asks the relay for a connection to the
+    kernel's socket until the kernel has bound it. Messages sent before then wait in the stream
+    for its handshake; ``get_msg`` waits for the connection first.
     """
 
     def __init__(self, session, relay, port: int, socket_type: bytes, cap: int, on_cut):
@@ -231,45 +246,42 @@ class ZmtpChannel:
         self.stream: ZmtpStream | None = None
         self._socket_type, self._cap, self._on_cut = socket_type, cap, on_cut
         self._task: asyncio.Task | None = None
-        self._unsent: list = []
 
-    def start(self) -> None:
-        if self._task is None:
-            self._task = asyncio.ensure_future(self._connect())
+    def start(self) -> ZmtpStream:
+        if self.stream is None:
+            self.stream = ZmtpStream(self._socket_type, self._cap, self._on_cut)
+            self._task = asyncio.ensure_future(self._connect(self.stream))
+        return self.stream
 
-    async def _connect(self) -> None:
+    async def _connect(self, stream: ZmtpStream) -> None:
         loop = asyncio.get_running_loop()
         while True:
             upstream = await self.relay.connect(self.port)
             if upstream is not None:
                 break
             await asyncio.sleep(0.005)  # not bound yet (zmq connects again after 0.1 s)
-        stream = ZmtpStream(self._socket_type, self._cap, self._on_cut)
         try:
             await loop.create_unix_connection(lambda: stream, sock=upstream)
         except BaseException:
             upstream.close()
             raise
-        self.stream = stream
-        for message in self._unsent:
-            stream.send_multipart(message)
-        self._unsent = []
 
-    async def _stream(self, timeout: float | None) -> ZmtpStream:
-        if self.stream is None:
-            self.start()
-            assert self._task is not None
-            try:
-                await asyncio.wait_for(asyncio.shield(self._task), timeout)
-            except TimeoutError:
-                raise queue.Empty from None
-        assert self.stream is not None
-        return self.stream
+    async def _connected(self, timeout: float | None) -> ZmtpStream:
+        """The stream, once connected; ``queue.Empty`` if that takes over ``timeout`` seconds."""
+        stream = self.start()
+        assert self._task is not None
+        if not self._task.done():
+            # asyncio.wait, not wait_for: it never cancels the connection, nor loses a cancellation.
+            done, _ = await asyncio.wait({self._task}, timeout=timeout)
+            if not done:
+                raise queue.Empty
+        self._task.result()  # the connection's failure, if it failed
+        return stream
 
     async def get_msg(self, timeout: float | None = None) -> dict:
         loop = asyncio.get_running_loop()
         deadline = None if timeout is None else loop.time() + timeout
-        stream = await self._stream(timeout)
+        stream = await self._connected(timeout)
         left = None if deadline is None else max(0.0, deadline - loop.time())
         frames = await stream.receive(left)
         try:
@@ -288,21 +300,18 @@ class ZmtpChannel:
         return self.stream is not None and bool(self.stream.messages)
 
     def send_multipart(self, parts, flags: int = 0, copy: bool = True) -> None:
-        if self.stream is None:
-            self._unsent.append(list(parts))
-        else:
-            self.stream.send_multipart(parts)
+        self.start().send_multipart(parts)
 
     def send(self, msg: dict) -> None:
         self.session.send(self, msg)
 
     async def disconnected(self) -> None:
         """Return when the connection to the kernel is lost (after it was made)."""
-        stream = await self._stream(None)
+        stream = await self._connected(None)
         await stream.closed
 
     def is_alive(self) -> bool:
-        return self._task is not None and not (self.stream is not None and self.stream.closed.done())
+        return self.stream is not None and not self.stream.closed.done()
 
     def stop(self) -> None:
         self.close()
