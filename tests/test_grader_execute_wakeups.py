@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from robocourse.grader.kernels.execute import tolerate_lost_wakeups
+from robocourse.grader.kernels.client import tolerate_lost_wakeups
 
 
 class LostWakeupChannel:

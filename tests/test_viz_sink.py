@@ -85,7 +85,7 @@ def test_notebook_viewer_is_inline_and_offline(tmp_path):
     """)
         )
     ]
-    from robocourse.grader.kernels.execute import tolerate_lost_wakeups
+    from robocourse.grader.kernels.client import tolerate_lost_wakeups
 
     client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3")
     client.on_notebook_start = lambda notebook: tolerate_lost_wakeups(client.kc)  # a widget cell

@@ -3,8 +3,8 @@
 Both kernel starts (``sandbox.KernelSandbox``, bwrap; ``forkserver.ForkedKernelSandbox``,
 forked) connect with ``grader_client_class()``; a forked kernel's client replaces the two
 channels with ZMTP ones of its own (``zmtp.py``). The zmq channels here, the bwrap path's,
-differ from jupyter_client's in three ways: a message that already waits is taken without a
-poll, a message that cannot be read as a Jupyter message raises ``KernelProtocolError``
+differ from jupyter_client's in four ways: a message that already waits is taken without a
+poll, a wait polls in steps (``patiently``: pyzmq's poll can miss a wake-up), a message that cannot be read as a Jupyter message raises ``KernelProtocolError``
 (``execute`` records the notebook as ``kernel-protocol-error``: a patched ``json`` in the
 kernel, say), and ``disconnected()`` returns when the kernel's end goes (as ``zmtp.py``'s
 does). Their sockets come from ``kernel_context``: one libzmq context per process, seen by
@@ -42,8 +42,12 @@ def grader_client_class():
 
     class GraderChannel(AsyncZMQSocketChannel):
         _plain = None  # the same zmq socket seen without asyncio: a waiting message is taken with it
+        _robocourse_patient = True  # it waits in steps itself (tolerate_lost_wakeups leaves it)
 
         async def get_msg(self, timeout=None):
+            return await patiently(self._get_msg_once, timeout)
+
+        async def _get_msg_once(self, timeout=None):
             if self._plain is None:
                 self._plain = zmq.Socket.shadow(self.socket.underlying)
             try:
@@ -87,6 +91,46 @@ def grader_client_class():
                 self.context.destroy(linger=100)
 
     return GraderKernelClient
+
+
+LOST_WAKEUP_STEP_S = 0.5
+
+
+async def patiently(get_msg, timeout: float | None, step: float = LOST_WAKEUP_STEP_S):
+    """``get_msg(timeout=...)`` of a zmq channel, asked again every ``step`` s until ``timeout``.
+
+    pyzmq's asyncio poll can miss the wake-up of a message that has arrived (seen under load
+    with ipywidgets in a cell: the execute_reply waited for the whole cell timeout, then was
+    found, cf. jupyter/nbclient#312); a poll that times out checks the socket once more, so
+    short polls bound such a stall to ``step``. Timeouts keep their meaning. (A forked kernel's
+    ZMTP channels, ``zmtp.py``, wait on one future of their own and need none of this.)
+    """
+    import queue
+    import time
+
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while True:
+        wait = step if deadline is None else max(0.0, min(step, deadline - time.monotonic()))
+        try:
+            return await get_msg(timeout=wait)
+        except queue.Empty:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise
+
+
+def tolerate_lost_wakeups(kernel_client, step: float = LOST_WAKEUP_STEP_S) -> None:
+    """Make the shell and iopub channels of any jupyter kernel client (plain nbclient's too) wait
+    ``patiently``; the grader's own zmq channels (``GraderChannel``) already do."""
+    for name in ("shell_channel", "iopub_channel"):
+        channel = getattr(kernel_client, name)
+        if getattr(channel, "_robocourse_patient", False):
+            continue
+
+        async def patient_get_msg(timeout=None, *, _get_msg=channel.get_msg):
+            return await patiently(_get_msg, timeout, step)
+
+        channel.get_msg = patient_get_msg
+        channel._robocourse_patient = True
 
 
 @cache  # keyed by pid: a forked child never uses its parent's context

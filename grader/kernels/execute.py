@@ -219,36 +219,6 @@ def answer_cell_warnings(node, requests) -> list[str]:
     return warnings
 
 
-def tolerate_lost_wakeups(kernel_client, step: float = 0.5) -> None:
-    """Make the shell and iopub channels of a jupyter kernel client look again every `step` s.
-
-    pyzmq's asyncio poll can miss the wake-up of a message that has arrived (seen under load
-    with ipywidgets in a cell: the execute_reply waited for the whole cell timeout, then was
-    found, cf. jupyter/nbclient#312); a poll that times out checks the socket once more, so
-    short polls bound such a stall to `step`. Timeouts keep their meaning.
-    """
-    import queue
-
-    for name in ("shell_channel", "iopub_channel"):
-        channel = getattr(kernel_client, name)
-        if getattr(channel, "_robocourse_patient", False):
-            continue
-        get_msg = channel.get_msg
-
-        async def patient_get_msg(timeout=None, *, _get_msg=get_msg):
-            deadline = None if timeout is None else time.monotonic() + timeout
-            while True:
-                wait = step if deadline is None else max(0.0, min(step, deadline - time.monotonic()))
-                try:
-                    return await _get_msg(timeout=wait)
-                except queue.Empty:
-                    if deadline is not None and time.monotonic() >= deadline:
-                        raise
-
-        channel.get_msg = patient_get_msg
-        channel._robocourse_patient = True
-
-
 @functools.lru_cache(maxsize=1)  # one class per process: building a traitlets class costs ~1 ms
 def _make_client_class():
     from nbclient import NotebookClient
@@ -552,7 +522,6 @@ async def _run(node, requests, limits, sandbox, result, log) -> None:
     # As in nbclient's own kernels: no one answers an input request, so input() raises
     # StdinNotImplementedError at once instead of waiting out the cell's backstop.
     client_connection.allow_stdin = False
-    tolerate_lost_wakeups(client_connection)
     client.reset_execution_trackers()
     current = [None]
     capture = _answer_capture(node, requests, limits, client)

@@ -474,12 +474,9 @@ async def _handshake(client, timeout=None):
 
     async def read(channel, key, wanted):
         while True:
-            # Short polls: pyzmq's asyncio poll can miss a wake-up (execute.tolerate_lost_wakeups),
-            # and a poll without a timeout would then wait for ever.
-            try:
-                msg = await channel.get_msg(timeout=0.1)
-            except queue.Empty:
-                continue
+            # No timeout: a ZMTP channel (zmtp.py) misses no wake-up, and the handshake ends a
+            # reader by cancelling it.
+            msg = await channel.get_msg()
             if msg.get("parent_header", {}).get("msg_id") in sent and wanted(msg):
                 found.setdefault(key, msg)
 
@@ -515,7 +512,7 @@ async def _handshake(client, timeout=None):
     finally:
         for reader in readers:
             reader.cancel()
-            with contextlib.suppress(asyncio.CancelledError, queue.Empty):
+            with contextlib.suppress(asyncio.CancelledError):
                 await reader
     client._handle_kernel_info_reply(found["reply"])
     return found["reply"]

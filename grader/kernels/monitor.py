@@ -37,6 +37,8 @@ import time
 ZMTP_GREETING = 64
 MAX_FRAMES = 1024  # frames of one message (a Jupyter message has about ten)
 MAX_COMMAND = 64 * 1024  # a ZMTP command (READY, PING): metadata only
+# A ZMTP 3 frame's flags: more frames follow, an eight-byte size, a command (not a message).
+MORE, LONG, COMMAND = 0x01, 0x02, 0x04
 
 
 class MonitorLink:
@@ -161,11 +163,11 @@ def frame_problem(flags: int, size: int | None, message: int, frames: int, cap: 
     """Why a frame from the kernel must cut the stream, or None, known from its header alone:
     ``flags`` (``size`` None while its size is unread), ``message`` and ``frames`` the bytes and
     frames of its message before it. The one rule of the relay and of ``zmtp.py``."""
-    if flags & ~0x07:
+    if flags & ~(MORE | LONG | COMMAND):
         return "the kernel sent a malformed frame"
     if size is None:
         return None
-    if flags & 0x04:
+    if flags & COMMAND:
         return f"the kernel sent a protocol command of {size} bytes" if size > MAX_COMMAND else None
     if message + size > cap:
         return f"one message of the kernel passed {cap} bytes"
@@ -200,7 +202,7 @@ class FrameCounter:
                 problem = frame_problem(self.flags, None, self.message, self.frames, self.cap, self.max_frames)
                 if problem is not None:
                     return problem
-                self.state, self.need = "size", 8 if self.flags & 0x02 else 1
+                self.state, self.need = "size", 8 if self.flags & LONG else 1
             else:  # greeting or size: gather self.need bytes
                 take = min(self.need, end - index)
                 self.header += view[index : index + take]
@@ -219,10 +221,10 @@ class FrameCounter:
                 problem = frame_problem(self.flags, size, self.message, self.frames, self.cap, self.max_frames)
                 if problem is not None:
                     return problem
-                if not self.flags & 0x04:
+                if not self.flags & COMMAND:
                     self.message += size
                     self.frames += 1
-                    if not self.flags & 0x01:  # the last frame of this message
+                    if not self.flags & MORE:  # the last frame of this message
                         self.message = self.frames = 0
                 self.state, self.skip = "flags", size
         return None

@@ -23,11 +23,10 @@ import queue
 from typing import Any
 
 from .client import KernelProtocolError
-from .monitor import frame_problem, greeting_problem
+from .monitor import COMMAND, LONG, MORE, frame_problem, greeting_problem
 
 # Signature, version 3.0, the NULL mechanism, as-server 0, filler (ZMTP 3.0, RFC 23).
 GREETING = b"\xff" + bytes(8) + b"\x7f" + bytes([3, 0]) + b"NULL".ljust(20, b"\0") + b"\0" + bytes(31)
-MORE, LONG, COMMAND = 0x01, 0x02, 0x04
 # Past either, reading pauses until the grader has taken half (the kernel's sends then wait,
 # or its PUB socket drops, as with zmq's receive high-water mark): what a kernel makes the grader
 # hold is this plus the one message being read (at most the cap).
