@@ -32,7 +32,7 @@ nbclient; /proc/stat within 6 %. Later that day, with a hang fixed (a reader's l
 cancellation, see zmtp.ZmtpStream.receive): 10.9x (12.2, 10.5, 10.3) and 10.6x (9.1, 13.5, 9.9,
 where one grade round's /proc/stat figure was 27 % above the count and the script failed the
 series), 0.071 CPU-s per notebook against 0.76-0.77; then, clean, 10.9x (11.6, 10.5, 10.8),
-0.073 against 0.79. The
+0.073 against 0.79, and 11.1x (10.7, 12.3, 10.5), 0.069 against 0.77. The
 same machine gave 9.4x (9.1, 10.0, 9.1) before a forked kernel's channels spoke ZMTP on the
 relay's connections (``zmtp.py``) instead of through zmq sockets of the grader's behind the
 relay. On the earlier development machine, thirteen single runs before that gave grade
