@@ -4,10 +4,11 @@ Both kernel starts (``sandbox.KernelSandbox``, bwrap; ``forkserver.ForkedKernelS
 forked) connect with ``grader_client_class()``; a forked kernel's client replaces the two
 channels with ZMTP ones of its own (``zmtp.py``). The zmq channels here, the bwrap path's,
 differ from jupyter_client's in four ways: a message that already waits is taken without a
-poll, a wait polls in steps (``patiently``: pyzmq's poll can miss a wake-up), a message that cannot be read as a Jupyter message raises ``KernelProtocolError``
-(``execute`` records the notebook as ``kernel-protocol-error``: a patched ``json`` in the
-kernel, say), and ``disconnected()`` returns when the kernel's end goes (as ``zmtp.py``'s
-does). Their sockets come from ``kernel_context``: one libzmq context per process, seen by
+poll, a wait polls in steps (``patiently``: pyzmq's poll can miss a wake-up), a message that
+cannot be read as a Jupyter message raises ``KernelProtocolError`` (``execute`` records the
+notebook as ``kernel-protocol-error``: a patched ``json`` in the kernel, say), and
+``disconnected()`` returns when the kernel's end goes (as ``zmtp.py``'s does). Their sockets
+come from ``kernel_context``: one libzmq context per process, seen by
 each kernel through a view of its own.
 """
 
