@@ -31,7 +31,7 @@ def run_chapter(stem_text: str, workdir: str) -> dict:
     import nbclient
     import nbformat
 
-    from robocourse.grader.kernels.execute import tolerate_lost_wakeups
+    from robocourse.grader.kernels.client import tolerate_lost_wakeups
 
     nb = nbformat.reads(stem_text, as_version=4)
     nb.cells.append(nbformat.v4.new_code_cell(READ_CPU))

@@ -9,7 +9,7 @@ import nbformat
 import pytest
 
 from robocourse.course import export, helpers, percent
-from robocourse.grader.kernels.execute import tolerate_lost_wakeups
+from robocourse.grader.kernels.client import tolerate_lost_wakeups
 
 
 @pytest.mark.parametrize("module", [helpers, percent, export], ids=lambda m: m.__name__)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from robocourse.course.helpers import RRD_MIME
-from robocourse.grader.kernels.execute import tolerate_lost_wakeups
+from robocourse.grader.kernels.client import tolerate_lost_wakeups
 
 nbformat = pytest.importorskip("nbformat")
 
